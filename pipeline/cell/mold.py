@@ -25,7 +25,7 @@ import numpy as np
 from pipeline.artifacts import PliesArtifact
 from pipeline.cell.model import MoldSpec
 from pipeline.geometry.rectangle import min_area_rectangle
-from pipeline.geometry.surface import developable_frame, unroll
+from pipeline.geometry.surface import Surface
 
 
 def rpy_matrix(rpy_deg) -> np.ndarray:
@@ -187,8 +187,9 @@ def place_mold(plies: PliesArtifact, spec: MoldSpec) -> Mold:
     """Place the plies' tool surface in the cell (see the module docstring)."""
     tool = plies.tool_surface
     nodes_P = _all_nodes(plies)
-    first_P, second_P = developable_frame(tool)
-    st = unroll(nodes_P, tool)
+    surface_P = Surface.from_tool(tool)
+    first_P, second_P = surface_P.first, surface_P.second
+    st = surface_P.st(nodes_P)
     if spec.placement == "auto":
         R_CP = _auto_rotation(tool, st, first_P, second_P)
         extent = nodes_P @ R_CP.T

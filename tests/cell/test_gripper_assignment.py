@@ -7,7 +7,7 @@ import pytest
 import yaml
 from shapely.geometry import Point, Polygon
 
-from cell_factories import LEAD, NCF, OPEN_UD, RADIUS, default_motion, l_shape, make_plies, rectangle
+from factories.cells import LEAD, NCF, OPEN_UD, RADIUS, default_motion, l_shape, make_plies, rectangle
 from pipeline.cell.assign import assign, footprint
 from pipeline.cell.model import DEFAULT_CELL, load_cell
 from pipeline.cell.robot import RobotKinematics

@@ -2,7 +2,7 @@
 
 import pytest
 
-from cell_factories import NCF
+from factories.cells import NCF
 from pipeline.cell import grippers as rules
 from pipeline.cell.model import AssignSpec, load_cell
 

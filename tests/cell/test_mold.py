@@ -6,7 +6,7 @@ import trimesh
 
 from pipeline.cell.model import MoldSpec, PoseSpec
 from pipeline.cell.mold import place_mold
-from cell_factories import RADIUS, make_plies, rectangle
+from factories.cells import RADIUS, make_plies, rectangle
 
 SPEC = MoldSpec(center=(5200.0, 0.0, 1000.0), margin_mm=300.0, thickness_mm=40.0)
 

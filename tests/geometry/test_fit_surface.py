@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from geometry_shapes import make_samples, on_cylinder
+from factories.shapes import make_samples, on_cylinder
 
 from pipeline.artifacts import ToolSurface
 from pipeline.geometry.fit import classify_curvature, fit_cylinder

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from geometry_shapes import make_samples, on_cylinder, rotation
+from factories.shapes import make_samples, on_cylinder, rotation
 
 from pipeline.geometry.mapping import map_flat_to_form
 from pipeline.geometry.overlap import overlap_areas

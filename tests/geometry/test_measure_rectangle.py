@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from geometry_shapes import make_samples, on_cylinder, rotation
+from factories.shapes import make_samples, on_cylinder, rotation
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull

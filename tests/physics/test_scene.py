@@ -11,7 +11,7 @@ from pipeline.cell.robot import RobotKinematics
 from pipeline.physics import video as vid
 from pipeline.physics.scene import Scene
 from pipeline.physics.simulator import _Collisions, mold_collider, mold_solid_m
-from sim_factories import plies_artifact
+from factories.sims import plies_artifact
 
 
 @pytest.fixture(scope="module")

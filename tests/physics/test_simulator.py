@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from sim_factories import plan_artifact, two_ply_case
+from factories.sims import plan_artifact, two_ply_case
 
 from pipeline.artifacts import DependenciesArtifact, PlanArtifact
 from pipeline.cell.model import load_cell

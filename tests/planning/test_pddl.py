@@ -12,7 +12,7 @@ from pipeline.planning.engines import engine_for
 from pipeline.planning.solve import plan
 from pipeline.planning.synthetic import synthetic_instance
 from pipeline.planning.validate import validate_schedule
-from planning_factories import chain_of_singles, two_singles_and_a_team
+from factories.instances import chain_of_singles, two_singles_and_a_team
 
 DOMAINS = Path(__file__).resolve().parents[2] / "domains"
 java = pytest.mark.skipif(shutil.which("java") is None, reason="ENHSP needs Java 17+ (apt-get install openjdk-17-jre-headless)")

@@ -6,7 +6,7 @@ from pipeline.planning import cpsat
 from pipeline.planning.schedule import cheap_lower_bound, left_shift, traditional
 from pipeline.planning.synthetic import synthetic_instance
 from pipeline.planning.validate import validate_schedule
-from planning_factories import chain_of_singles, singles_on_one_robot, two_singles_and_a_team
+from factories.instances import chain_of_singles, singles_on_one_robot, two_singles_and_a_team
 
 CASES = [(two_singles_and_a_team, 9), (singles_on_one_robot, 12), (chain_of_singles, 8)]
 

@@ -6,7 +6,7 @@ import pytest
 
 from pipeline.planning.model import Schedule, Step
 from pipeline.planning.validate import ScheduleViolation, validate_schedule
-from planning_factories import two_singles_and_a_team
+from factories.instances import two_singles_and_a_team
 
 INSTANCE = two_singles_and_a_team()
 

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 from lxml import etree
-from plybook_factory import cylinder_surface, dialect_a, dialect_b, grid_ply, two_plies, write
+from factories.plybooks import cylinder_surface, dialect_a, dialect_b, grid_ply, two_plies, write
 
 from pipeline.errors import BadInput
 from pipeline.plybook.reader import read_plybook

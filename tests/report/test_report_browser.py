@@ -10,7 +10,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from report_factories import write_run
+from factories.reports import write_run
 
 from pipeline.stages import report
 

@@ -3,7 +3,7 @@
 import lxml.html
 import numpy as np
 import pytest
-from report_factories import RADIUS, _grip, dependencies_artifact, plies_artifact
+from factories.reports import RADIUS, _grip, dependencies_artifact, plies_artifact
 
 from pipeline.artifacts import DependenciesArtifact, Option, Producer, ToolSurface, transitive_closure
 from pipeline.report.hasse import hasse_graph, hasse_svg, layered_layout

@@ -1,6 +1,6 @@
 import lxml.html
 import pytest
-from report_factories import plan_artifact
+from factories.reports import plan_artifact
 
 from pipeline.artifacts import Action
 from pipeline.report.gantt import LANE_GAP, LANE_H, gantt_svg

@@ -4,7 +4,7 @@ import re
 
 import lxml.html
 import pytest
-from report_factories import (
+from factories.reports import (
     HOSTILE,
     assignment_artifact,
     comparison_artifact,

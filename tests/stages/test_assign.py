@@ -1,6 +1,5 @@
 """`layup assign RUN`: writes assignment.json from plies.json and a cell; exit 3 (nothing written) when a ply has no option."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -8,6 +7,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from factories import cells as factories
 from pipeline.artifacts import AssignmentArtifact
 from pipeline.cell.model import DEFAULT_CELL
 from pipeline.cli import app
@@ -16,16 +16,6 @@ from pipeline.runfiles import dump_artifact, sha256_file
 from pipeline.stages import assign
 
 
-def _factories():
-    """tests/cell/cell_factories.py (the tests folders are not packages)."""
-    path = Path(__file__).resolve().parents[1] / "cell" / "cell_factories.py"
-    spec = importlib.util.spec_from_file_location("cell_factories", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-factories = _factories()
 
 
 def write_plies(run_dir: Path, plies) -> Path:

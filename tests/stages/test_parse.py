@@ -10,15 +10,13 @@ import pytest
 import shapely
 from lxml import etree
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "plybook"))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "geometry"))
-from geometry_shapes import make_samples  # noqa: E402
-from plybook_factory import dialect_b, two_plies, write  # noqa: E402
+from factories.shapes import make_samples
+from factories.plybooks import dialect_b, two_plies, write
 
-from pipeline.artifacts import DependenciesArtifact, PliesArtifact  # noqa: E402
-from pipeline.errors import BadInput  # noqa: E402
-from pipeline.runfiles import load_artifact  # noqa: E402
-from pipeline.stages import parse  # noqa: E402
+from pipeline.artifacts import DependenciesArtifact, PliesArtifact
+from pipeline.errors import BadInput
+from pipeline.runfiles import load_artifact
+from pipeline.stages import parse
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "data" / "fuselage_section.xml"

@@ -1,6 +1,5 @@
 """`layup report RUN`: reads every artifact present through its model, refuses stale ones, writes report.html."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -8,22 +7,13 @@ import lxml.html
 import pytest
 from typer.testing import CliRunner
 
+from factories import reports as factories
 from pipeline.cli import app
 from pipeline.errors import BadInput, StaleInput
 from pipeline.runfiles import sha256_file
 from pipeline.stages import report
 
 
-def _factories():
-    """tests/report/report_factories.py (the tests folders are not packages)."""
-    path = Path(__file__).resolve().parents[1] / "report" / "report_factories.py"
-    spec = importlib.util.spec_from_file_location("report_factories", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-factories = _factories()
 
 
 def test_full_run_writes_the_page_naming_its_sources(tmp_path):

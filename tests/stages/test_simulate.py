@@ -9,15 +9,14 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "physics"))
-from sim_factories import two_ply_case  # noqa: E402
+from factories.sims import two_ply_case
 
-from pipeline.artifacts import SimulationArtifact  # noqa: E402
-from pipeline.cell.model import load_cell  # noqa: E402
-from pipeline.cli import app  # noqa: E402
-from pipeline.physics.video import decode_info  # noqa: E402
-from pipeline.runfiles import dump_artifact, load_artifact  # noqa: E402
-from pipeline.stages import simulate as stage  # noqa: E402
+from pipeline.artifacts import SimulationArtifact
+from pipeline.cell.model import load_cell
+from pipeline.cli import app
+from pipeline.physics.video import decode_info
+from pipeline.runfiles import dump_artifact, load_artifact
+from pipeline.stages import simulate as stage
 
 
 @pytest.fixture
