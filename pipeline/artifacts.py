@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from pipeline import __version__
+from pipeline.geometry.pose import apply, pose, rotation_z
 
 Vec2 = list[float]
 Vec3 = list[float]
@@ -254,6 +255,15 @@ class TablePlacement(Strict):
 
     offset: Vec3
     angle_deg: float
+
+    def X_CF_mm(self) -> np.ndarray:
+        """The pose (4, 4), mm, of the ply's flat frame F (``Mesh_2D``, z = 0) on the table, in the cell."""
+        return pose(self.offset, rotation_z(self.angle_deg))
+
+    def laid_mm(self, points_2d) -> np.ndarray:
+        """Flat-pattern points (n, 2) mm → where they lie on the table (n, 3) mm, cell frame."""
+        flat = np.asarray(points_2d, dtype=float).reshape(-1, 2)
+        return apply(self.X_CF_mm(), np.column_stack([flat, np.zeros(len(flat))]))
 
 
 class PlyAssignment(Strict):

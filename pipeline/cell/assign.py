@@ -55,7 +55,7 @@ from pipeline.cell.model import Cell, GripperSpec
 from pipeline.cell.mold import Mold, place_mold
 from pipeline.cell.robot import RobotKinematics
 from pipeline.geometry.mapping import map_flat_to_form
-from pipeline.stages import ProgressFn, progress_or_silent
+from pipeline.progress import ProgressFn, progress_or_silent
 
 JACOBIAN_STEP_MM = 10.0
 ALONG_SAMPLES = 9

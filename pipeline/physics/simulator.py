@@ -45,7 +45,7 @@ from pipeline.physics.fabric import Cloth, FabricMaterial
 from pipeline.cell.motion import MOLD_MESH_EDGE_MM, ActionMotions, Motion, MotionError, grip_pose, obstacle_top_m, pose
 from pipeline.physics.motion import Piece, RobotTimeline
 from pipeline.physics.scene import Scene
-from pipeline.stages import ProgressFn, no_progress
+from pipeline.progress import ProgressFn, no_progress
 
 FRAME_DT_S = 1.0 / 60.0
 """Process-clock tick: cloth steps (which substep internally, see fabric) and gripper drive."""

@@ -20,7 +20,7 @@ from pipeline.cell.assign import assign
 from pipeline.cell.model import DEFAULT_CELL, load_cell
 from pipeline.errors import Infeasible
 from pipeline.runfiles import input_ref, load_artifact, staged_outputs
-from pipeline.stages import ProgressFn
+from pipeline.progress import ProgressFn
 
 
 def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressFn] = None) -> AssignmentArtifact:

@@ -27,7 +27,7 @@ from pipeline.ordering import hasse_svg, placement_order
 from pipeline.plybook.materials import load_library, resolve_materials
 from pipeline.plybook.reader import RawPly, read_plybook
 from pipeline.runfiles import input_ref, staged_outputs
-from pipeline.stages import ProgressFn, progress_or_silent
+from pipeline.progress import ProgressFn, progress_or_silent
 
 MATERIAL_LIBRARY = Path(__file__).resolve().parents[2] / "data" / "materials.json"
 AREA_TOLERANCE = 0.03  # warn when the AREA (PERIMETER) attribute is further off the mesh's (contour's)

@@ -33,7 +33,7 @@ from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
 from pipeline.planning.solve import APPROACHES, PlanOutcome, plan
 from pipeline.runfiles import input_ref, load_artifact, sha256_file, staged_outputs
-from pipeline.stages import ProgressFn, progress_or_silent
+from pipeline.progress import ProgressFn, progress_or_silent
 
 PDDL_FILES = ["pddl/domain.pddl", "pddl/problem.pddl", "pddl/names.json"]
 

@@ -18,7 +18,7 @@ from pipeline.errors import BadInput, Infeasible
 from pipeline.physics.simulator import ActionError, SimulationDiverged, simulate
 from pipeline.physics.video import CAMERAS
 from pipeline.runfiles import input_ref, load_artifact, resolve_recorded, staged_outputs
-from pipeline.stages import ProgressFn, progress_or_silent
+from pipeline.progress import ProgressFn, progress_or_silent
 
 VIDEO = "layup.mp4"
 

@@ -24,7 +24,7 @@ from pipeline.artifacts import (
 )
 from pipeline.cell.model import DEFAULT_CELL
 from pipeline.runfiles import inputs_current
-from pipeline.stages import ProgressFn, progress_or_silent
+from pipeline.progress import ProgressFn, progress_or_silent
 
 
 @dataclass(frozen=True)
