@@ -10,13 +10,18 @@ here so that older files still load.
 
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import Literal, Optional, get_args
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from pipeline import __version__
+from pipeline.errors import NotFound
 from pipeline.geometry.pose import apply, pose, rotation_z
+
+ApproachName = Literal["traditional", "simple", "parallel", "temporal", "optimal"]
+"""The planning approaches of the contract, in the order the comparison lists them."""
+APPROACHES: tuple[str, ...] = get_args(ApproachName)
 
 Vec2 = list[float]
 Vec3 = list[float]
@@ -147,7 +152,18 @@ class PliesArtifact(Artifact):
         return self
 
     def material(self, name: str) -> MaterialProps:
-        return next(m for m in self.materials if m.name == name)
+        """The resolved material ``name``; NotFound when the artifact has none of that name."""
+        found = next((m for m in self.materials if m.name == name), None)
+        if found is None:
+            raise NotFound("material", name, "plies.json")
+        return found
+
+    def ply(self, name: str) -> Ply:
+        """The ply ``name``; NotFound when there is none."""
+        found = next((p for p in self.plies if p.name == name), None)
+        if found is None:
+            raise NotFound("ply", name, "plies.json")
+        return found
 
 
 # --------------------------------------------------------------------------- dependencies.json
@@ -273,6 +289,13 @@ class PlyAssignment(Strict):
     dropped: list[str] = Field(default_factory=list, description="options rejected after reachability, with why")
     table: Optional[TablePlacement] = None
 
+    def option(self, option_id: str) -> Option:
+        """The option ``option_id`` of this ply; NotFound when there is none."""
+        found = next((o for o in self.options if o.id == option_id), None)
+        if found is None:
+            raise NotFound("option", option_id, f"the assignment of ply {self.name!r}")
+        return found
+
     @model_validator(mode="after")
     def _reason_iff_no_options(self):
         if bool(self.options) == (self.infeasible_reason is not None):
@@ -310,7 +333,11 @@ class AssignmentArtifact(Artifact):
     plies: list[PlyAssignment]
 
     def ply(self, name: str) -> PlyAssignment:
-        return next(p for p in self.plies if p.name == name)
+        """The assignment of ply ``name``; NotFound when the assignment has none."""
+        found = next((p for p in self.plies if p.name == name), None)
+        if found is None:
+            raise NotFound("ply", name, "assignment.json")
+        return found
 
 
 # --------------------------------------------------------------------------- plan.json
@@ -344,7 +371,7 @@ class Action(Strict):
 
 class PlanArtifact(Artifact):
     schema_: Literal["layup.plan/1"] = Field("layup.plan/1", alias="schema")
-    approach: Literal["traditional", "simple", "parallel", "temporal", "optimal"]
+    approach: ApproachName
     planner: str
     status: Literal["solved", "optimal", "timeout", "unsolvable"]
     makespan: Optional[float]
@@ -356,6 +383,11 @@ class PlanArtifact(Artifact):
     makespan_as_planned: Optional[float] = Field(None, description="before the left-shift post-pass")
     note: Optional[str] = Field(None, description="what the status means here, e.g. optimal for a PDDL model's metric only")
     actions: list[Action]
+
+    def seconds_per_unit(self, cell_step_seconds: Optional[float] = None) -> Optional[float]:
+        """Seconds in one plan time unit: 1 for a plan in seconds; for steps the plan's own
+        ``step_seconds``, else ``cell_step_seconds`` (None when neither is known)."""
+        return 1.0 if self.time_unit == "s" else (self.step_seconds or cell_step_seconds)
 
 
 class ApproachResult(Strict):
@@ -413,3 +445,14 @@ class SimulationArtifact(Artifact):
     wall_seconds: float
     video: Optional[str]
     time_lapse: Optional[float] = None
+
+    def worst(self, metric: Literal["sag", "placement"]) -> Optional[PlyOutcome]:
+        """The ply with the largest sag or placement error (see :func:`worst_outcome`)."""
+        return worst_outcome(self.plies, metric)
+
+
+def worst_outcome(outcomes, metric: Literal["sag", "placement"]) -> Optional[PlyOutcome]:
+    """Of ``outcomes`` (PlyOutcome), the one with the largest ``max_sag_mm`` (``"sag"``) or
+    ``placement_error_mm.max`` (``"placement"``); None when there are none."""
+    key = (lambda o: o.max_sag_mm) if metric == "sag" else (lambda o: o.placement_error_mm.max)
+    return max(outcomes, key=key, default=None)

@@ -15,21 +15,15 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from pipeline import __version__, resources
+from pipeline.artifacts import APPROACHES
 from pipeline.errors import LayupError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__.split("\n")[0])
 console = Console(stderr=True)
 
-DATA = Path(__file__).resolve().parents[1] / "data"
-SAMPLE = DATA / "fuselage_section.xml"
-
-
-class Approach(str, Enum):
-    traditional = "traditional"
-    simple = "simple"
-    parallel = "parallel"
-    temporal = "temporal"
-    optimal = "optimal"
+Approach = Enum("Approach", {name: name for name in APPROACHES}, type=str)
+"""The planning approaches (``pipeline.artifacts.APPROACHES``) as the options' choices."""
 
 
 class Durations(str, Enum):
@@ -41,6 +35,20 @@ class Camera(str, Enum):
     overview = "overview"
     table = "table"
     mold = "mold"
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        typer.echo(f"layup {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(False, "--version", callback=_show_version, is_eager=True,
+                                 help="print the version and exit"),
+) -> None:
+    """From a CATIA composites plybook to a scheduled, simulated robot lay-up."""
 
 
 def default_run_dir(plybook: Path) -> Path:
@@ -119,7 +127,7 @@ def assign(
 @app.command()
 def plan(
     run_dir: Path = typer.Argument(..., metavar="RUN"),
-    approach: Approach = typer.Option(Approach.parallel, "--approach", "-a"),
+    approach: Approach = typer.Option("parallel", "--approach", "-a"),
     planner: Optional[str] = typer.Option(None, "--planner", help="engine (see `layup planners`)"),
     time_limit: float = typer.Option(60.0, "--time-limit", help="seconds per planner call"),
     durations: Durations = typer.Option(Durations.abstract, "--durations"),
@@ -170,10 +178,11 @@ def simulate(
         result = stage.run(
             run_dir, video=video, camera=camera.value, time_lapse=time_lapse, max_plies=max_plies, progress=progress
         )
-    worst = max((p.placement_error_mm.max for p in result.plies), default=0.0)
+    worst = result.worst("placement")
     console.print(
         f"simulated {len(result.plies)} plies, {result.process_seconds:.0f} s of process in {result.wall_seconds:.0f} s;"
-        f" {len(result.collisions)} collisions; worst placement error {worst:.1f} mm"
+        f" {len(result.collisions)} collisions; worst placement error "
+        f"{0.0 if worst is None else worst.placement_error_mm.max:.1f} mm"
     )
 
 
@@ -192,7 +201,7 @@ def run(
     plybook: Optional[Path] = typer.Argument(None, help="plybook (default: the bundled sample)"),
     cell: Optional[Path] = typer.Option(None, "--cell"),
     out: Optional[Path] = typer.Option(None, "-o", "--out", help="run folder (default runs/<plybook stem>)"),
-    approach: Approach = typer.Option(Approach.parallel, "--approach", "-a", help="the plan that is simulated"),
+    approach: Approach = typer.Option("parallel", "--approach", "-a", help="the plan that is simulated"),
     planner: Optional[str] = typer.Option(None, "--planner"),
     time_limit: float = typer.Option(60.0, "--time-limit"),
     durations: Durations = typer.Option(Durations.abstract, "--durations"),
@@ -206,7 +215,7 @@ def run(
     """Parse, assign, plan, simulate and report, skipping stages whose inputs are unchanged."""
     from pipeline.stages import whole
 
-    plybook = plybook or SAMPLE
+    plybook = plybook or resources.sample_plybook()
     with user_errors(), progress_bar() as progress:
         summary = whole.run(
             plybook,

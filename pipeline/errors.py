@@ -38,6 +38,14 @@ class BadInput(LayupError):
     exit_code = 2
 
 
+class NotFound(BadInput):
+    """A lookup by name missed: ``NotFound("robot", "rob3", "the cell")`` says so in its line (exit 2)."""
+
+    def __init__(self, what: str, name: str, where: str, **context):
+        self.what, self.name, self.where = what, name, where
+        super().__init__(f"no {what} {name!r} in {where}", **context)
+
+
 class StaleInput(BadInput):
     """An artifact's recorded input no longer matches the file it names (exit 2)."""
 
@@ -46,6 +54,13 @@ class Infeasible(LayupError):
     """The job cannot be done: no gripper option, no plan, a diverging simulation (exit 3)."""
 
     exit_code = 3
+
+
+class InternalFault(LayupError):
+    """One of layup's own checks caught a result that breaks the model it was made for: a bug in a
+    planner engine or in layup, reported in one line (exit 1) with what broke."""
+
+    exit_code = 1
 
 
 class MissingTool(LayupError):

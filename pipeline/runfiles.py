@@ -13,6 +13,7 @@ from typing import Iterator, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from pipeline.errors import BadInput, StaleInput
+from pipeline.resources import bundled_name, resolve_name
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -27,17 +28,19 @@ def sha256_file(path: Path) -> str:
 
 
 def recorded_path(path: Path, run_dir: Path) -> str:
-    """How an input is named in an artifact: relative to the run folder when inside it."""
+    """How an input is named in an artifact: relative to the run folder when inside it,
+    ``bundled:<relative>`` for a file layup ships (so a run folder stays valid when the
+    install moves), else absolute."""
     path = Path(path).resolve()
     try:
         return path.relative_to(Path(run_dir).resolve()).as_posix()
     except ValueError:
-        return str(path)
+        return bundled_name(path) or str(path)
 
 
 def resolve_recorded(name: str, run_dir: Path) -> Path:
     """Inverse of :func:`recorded_path`."""
-    path = Path(name)
+    path = resolve_name(name)
     return path if path.is_absolute() else Path(run_dir) / path
 
 

@@ -38,16 +38,3 @@ def placement_order(overlap: np.ndarray) -> PlacementOrder:
     closure = nx.transitive_closure_dag(graph)
     hasse = nx.transitive_reduction(graph)
     return PlacementOrder(direct=direct, closure=_matrix(closure, n), hasse=_matrix(hasse, n))
-
-
-def hasse_layers(hasse: np.ndarray) -> list[int]:
-    """Layer of each node (n,): the length of the longest path reaching it (sources at 0)."""
-    hasse = np.asarray(hasse)
-    graph = nx.DiGraph()
-    graph.add_nodes_from(range(len(hasse)))
-    graph.add_edges_from(zip(*np.nonzero(hasse)))
-    layer = [0] * len(hasse)
-    for node in nx.topological_sort(graph):
-        for successor in graph.successors(node):
-            layer[successor] = max(layer[successor], layer[node] + 1)
-    return layer

@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 from typing import Optional
 
+from pipeline.artifacts import APPROACHES
 from pipeline.errors import Infeasible
 from pipeline.planning import cpsat, pddl
 from pipeline.planning.engines import engine_for, run_pddl_engine
@@ -17,7 +18,6 @@ from pipeline.planning.model import Instance, Schedule
 from pipeline.planning.schedule import cheap_lower_bound, left_shift, traditional
 from pipeline.planning.validate import ScheduleViolation, validate_schedule
 
-APPROACHES = ("traditional", "simple", "parallel", "temporal", "optimal")
 BOUND_SECONDS = 5.0
 """CP-SAT time spent on the lower bound that PDDL and baseline plans record."""
 

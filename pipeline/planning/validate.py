@@ -1,21 +1,22 @@
 """The project's own check of a timed schedule against every rule of the model.
 
 Whatever produced the schedule (a PDDL planner, CP-SAT, the baseline), it is
-checked here before it is handed on; a violation is a bug of ours and raises
-:class:`ScheduleViolation`, never a user-facing error.
+checked here before it is handed on; a violation is a bug of whatever made the
+schedule and raises :class:`ScheduleViolation` (an ``InternalFault``: one line, exit 1).
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
 
+from pipeline.errors import InternalFault
 from pipeline.planning.model import KINDS, Instance, Schedule, Step
 
 TOLERANCE = 1e-6
 """Slack for float comparisons, in the instance's time unit."""
 
 
-class ScheduleViolation(AssertionError):
+class ScheduleViolation(InternalFault):
     """A schedule breaks a rule of the model: a bug in whatever made it."""
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Mapping, Optional, Sequence
 
 from pipeline.artifacts import Action, PlanArtifact
-from pipeline.report.order import robot_lanes, seconds_per_unit
+from pipeline.report.order import robot_lanes
 from pipeline.report.svg import clip_text, esc, fmt, ink_on, order_colour, text_width, ticks
 
 LABEL_W = 96.0  # px, lane labels at the left
@@ -60,7 +60,7 @@ def gantt_svg(
     overruns = overruns or {}
     count = max(len(rank), 1)
     unit = plan.time_unit
-    per_unit = seconds_per_unit(plan)
+    per_unit = plan.seconds_per_unit()
     horizon = max([a.end for a in plan.actions] + [plan.makespan or 0.0, plan.lower_bound or 0.0, 1e-9])
     scale = CHART_W / horizon
 

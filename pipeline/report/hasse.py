@@ -1,9 +1,11 @@
-"""The Hasse diagram of the placement order (inline SVG), drawn from dependencies.json.
+"""The Hasse diagram of the placement order, drawn from dependencies.json: the project's one
+drawing of it, inline in the review page and standalone as the parse stage's ``hasse.svg``.
 
 Layers are networkx's topological generations of the Hasse graph, left to
 right (the first layer holds the plies nothing has to precede); within a layer
 nodes are ordered by a few barycentre sweeps to cut edge crossings. Nodes are
-coloured by placement rank, as in the Gantt chart and the mold map.
+coloured by placement rank, as in the Gantt chart and the mold map (white before
+there is a plan).
 """
 
 from __future__ import annotations
@@ -54,8 +56,17 @@ def layered_layout(graph: nx.DiGraph) -> list[list[str]]:
     return layers
 
 
-def hasse_svg(deps: DependenciesArtifact, rank: Mapping[str, int]) -> str:
-    """The Hasse diagram as an ``<svg>``; ``rank`` maps ply → placement rank (0-based) for node colours."""
+STANDALONE_STYLE = ("<style>.edge{fill:none;stroke:#8a96a3;stroke-width:1.3}"
+                    ".node-label{font-size:11px;font-family:sans-serif}</style>")
+"""What the review page's stylesheet gives the diagram, for the standalone file."""
+
+
+def hasse_svg(deps: DependenciesArtifact, rank: Mapping[str, int], title: str = "",
+              standalone: bool = False) -> str:
+    """The Hasse diagram as an ``<svg>``; ``rank`` maps ply → placement rank (0-based) for node colours.
+
+    ``standalone``: a complete SVG file (namespace, its own style, ``title`` as its title)
+    rather than an element for the review page."""
     graph = hasse_graph(deps)
     layers = layered_layout(graph)
     count = max(len(rank), 1)
@@ -72,9 +83,13 @@ def hasse_svg(deps: DependenciesArtifact, rank: Mapping[str, int]) -> str:
             y = PAD + offset + i * (NODE_H + ROW_GAP)
             centre[node] = (x + node_w / 2, y + NODE_H / 2)
 
-    out = [f'<svg class="hasse" viewBox="0 0 {width:.0f} {height:.0f}" width="{width:.0f}" height="{height:.0f}"'
-           f' role="img" aria-label="Hasse diagram of the placement order"'
+    label = title or "Hasse diagram of the placement order"
+    namespace = ' xmlns="http://www.w3.org/2000/svg"' if standalone else ""
+    out = [f'<svg{namespace} class="hasse" viewBox="0 0 {width:.0f} {height:.0f}" width="{width:.0f}"'
+           f' height="{height:.0f}" role="img" aria-label="{esc(label)}"'
            f' data-edges="{graph.number_of_edges()}">']
+    if standalone:
+        out.append(f"{STANDALONE_STYLE}<title>{esc(label)}</title>")
     out.append('<defs><marker id="hasse-arrow" viewBox="0 0 8 8" refX="8" refY="4" markerWidth="7" markerHeight="7"'
                ' orient="auto-start-reverse"><path d="M0,0 L8,4 L0,8 z" fill="#666"/></marker></defs>')
     for u, v in graph.edges:
@@ -96,4 +111,4 @@ def hasse_svg(deps: DependenciesArtifact, rank: Mapping[str, int]) -> str:
         out.append(f'<text x="{cx:.1f}" y="{cy + 4:.1f}" text-anchor="middle" style="fill:{ink}" class="node-label">'
                    f"{esc(clip_text(node, node_w - 10, FONT))}</text></g>")
     out.append("</svg>")
-    return "".join(out)
+    return "".join(out) + ("\n" if standalone else "")

@@ -48,7 +48,3 @@ def active_at(plan: PlanArtifact, time: float) -> list[Action]:
     """Actions running at plan time ``time`` (start ≤ time < end)."""
     return [a for a in plan.actions if a.start <= time < a.end]
 
-
-def seconds_per_unit(plan: PlanArtifact) -> Optional[float]:
-    """Seconds in one plan time unit: 1 for a plan in seconds, ``step_seconds`` for steps (None if unknown)."""
-    return 1.0 if plan.time_unit == "s" else plan.step_seconds

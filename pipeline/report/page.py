@@ -22,7 +22,7 @@ from pipeline.artifacts import (
 from pipeline.report.gantt import gantt_legend, gantt_svg
 from pipeline.report.hasse import hasse_svg
 from pipeline.report.moldmap import mold_map_svg, mold_steps_svg
-from pipeline.report.order import Placement, placements, seconds_per_unit
+from pipeline.report.order import Placement, placements
 from pipeline.report.svg import esc, fmt, ink_on, order_colour, order_scale
 from pipeline.report.tables import (
     approach_key,
@@ -133,7 +133,7 @@ def _summary(run: RunArtifacts, placed: list[Placement]) -> str:
     cards.append(_card("plies", str(len(plies.plies)), f"{fmt(area)} m² in total" +
                        (f"; {len(infeasible)} infeasible" if infeasible else ""), "bad" if infeasible else ""))
     if plan:
-        per_unit = seconds_per_unit(plan)
+        per_unit = plan.seconds_per_unit()
         seconds = f" = {fmt(plan.makespan * per_unit)} s" if per_unit and plan.makespan and plan.time_unit == "step" else ""
         cards.append(_card("makespan", f"{fmt(plan.makespan)} {esc(plan.time_unit)}",
                            f"{esc(plan.approach)} ({esc(plan.planner)}){seconds}"))
@@ -145,8 +145,7 @@ def _summary(run: RunArtifacts, placed: list[Placement]) -> str:
     else:
         cards.append(_card("schedule", "—", "not planned yet"))
     if sim:
-        worst = max(sim.plies, key=lambda o: o.placement_error_mm.max, default=None)
-        sag = max(sim.plies, key=lambda o: o.max_sag_mm, default=None)
+        worst, sag = sim.worst("placement"), sim.worst("sag")
         breakaways = [o.name for o in sim.plies if o.breakaway]
         cards.append(_card("process simulated", f"{fmt(sim.process_seconds)} s",
                            f"{len(sim.plies)} of {len(plies.plies)} plies, in {fmt(sim.wall_seconds)} s wall",
@@ -177,7 +176,7 @@ def _schedule(run: RunArtifacts, rank: dict, robots: list[str], placed: list[Pla
         return head + _missing("not planned yet", f"layup plan {run.run}") + "</section>"
     if not plan.actions:
         return head + f'<p class="missing">no schedule: the {esc(plan.approach)} plan is {esc(plan.status)}</p></section>'
-    per_unit = seconds_per_unit(plan)
+    per_unit = plan.seconds_per_unit()
     unit_note = (f"1 {esc(plan.time_unit)} = {fmt(per_unit)} s (the cell's step)"
                  if per_unit and plan.time_unit == "step" else f"times in {esc(plan.time_unit)}")
     facts = (f'<p class="facts">{esc(plan.approach)} plan by {esc(plan.planner)}: {esc(plan.status)},'
@@ -211,7 +210,7 @@ def _comparison(run: RunArtifacts) -> str:
     results = results_of(run.plan, run.comparison.results if run.comparison else [])
     if not results:
         return head + _missing("not planned yet", f"layup plan {run.run} --compare") + "</section>"
-    per_unit = seconds_per_unit(run.plan) if run.plan else None
+    per_unit = run.plan.seconds_per_unit() if run.plan else None
     note = "" if run.comparison else _missing("only one approach planned", f"layup plan {run.run} --compare")
     chosen = run.plan.approach if run.plan else None
     return (head + reference_sentence(results, len(run.plies.plies)) + comparison_table(results, chosen, per_unit)

@@ -11,6 +11,8 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 from pipeline.artifacts import (
+    APPROACHES,
+    worst_outcome,
     ApproachResult,
     AssignmentArtifact,
     Collision,
@@ -20,10 +22,8 @@ from pipeline.artifacts import (
     PlyOutcome,
     SimulationArtifact,
 )
-from pipeline.report.order import Placement, active_at, seconds_per_unit
+from pipeline.report.order import Placement, active_at
 from pipeline.report.svg import clip_text, esc, fmt, ticks
-
-APPROACH_ORDER = ["traditional", "simple", "parallel", "temporal", "optimal"]
 
 REFERENCE = {
     "plies": 23,
@@ -35,7 +35,7 @@ REFERENCE = {
 
 
 def approach_key(name: str) -> tuple[int, str]:
-    return (APPROACH_ORDER.index(name) if name in APPROACH_ORDER else len(APPROACH_ORDER), name)
+    return (APPROACHES.index(name) if name in APPROACHES else len(APPROACHES), name)
 
 
 def gap(makespan: Optional[float], bound: Optional[float]) -> Optional[float]:
@@ -239,8 +239,8 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
     """The per-ply table, worst rows flagged: highest placement error, highest sag, breakaway, strain over the
     material's limit, collisions, infeasible."""
     measured = [r for r in rows if r.outcome]
-    worst_error = max(measured, key=lambda r: r.outcome.placement_error_mm.max, default=None)
-    worst_sag = max(measured, key=lambda r: r.outcome.max_sag_mm, default=None)
+    worst_error = worst_outcome([r.outcome for r in measured], "placement")
+    worst_sag = worst_outcome([r.outcome for r in measured], "sag")
     info = {p.name: p for p in plies.plies}
     body = []
     for r in rows:
@@ -255,9 +255,9 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
             flags.append(("bad", "strain over limit"))
         if r.collisions:
             flags.append(("warn", f"{r.collisions} collision{'s' if r.collisions > 1 else ''}"))
-        if worst_error is r and o.placement_error_mm.max > 0:
+        if o and worst_error is o and o.placement_error_mm.max > 0:
             flags.append(("warn", "worst placement"))
-        if worst_sag is r and o.max_sag_mm > 0:
+        if o and worst_sag is o and o.max_sag_mm > 0:
             flags.append(("warn", "worst sag"))
         if any(kind == "bad" for kind, _ in flags):
             level = "bad"
@@ -315,7 +315,7 @@ def collisions_table(collisions: Sequence[Collision], plan: Optional[PlanArtifac
     """Each collision with the actions running at that time (when the plan's seconds per unit are known)."""
     if not collisions:
         return '<p class="good-note">No collisions.</p>'
-    per_unit = seconds_per_unit(plan) if plan else None
+    per_unit = plan.seconds_per_unit() if plan else None
     rows = []
     for c in sorted(collisions, key=lambda c: c.time):
         running = ""

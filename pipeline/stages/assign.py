@@ -15,21 +15,49 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
+from pipeline import resources
 from pipeline.artifacts import AssignmentArtifact, CellRef, MoldInfo, PliesArtifact, Pose, Producer
 from pipeline.cell.assign import assign
-from pipeline.cell.model import DEFAULT_CELL, load_cell
-from pipeline.errors import Infeasible
-from pipeline.runfiles import input_ref, load_artifact, staged_outputs
+from pipeline.cell.model import load_cell
+from pipeline.cell.model import Cell
+from pipeline.errors import BadInput, Infeasible
 from pipeline.progress import ProgressFn
+from pipeline.runfiles import input_ref, load_artifact, sha256_file, staged_outputs
+
+
+def cell_name(cell: Optional[Path]) -> str:
+    """How the assignment names its cell: ``bundled:cells/…`` for a shipped one, else its absolute path
+    (``resources.resolve_name`` reads it back)."""
+    path = Path(cell) if cell is not None else resources.default_cell()
+    return resources.bundled_name(path) or str(path.resolve())
+
+
+def params(cell: Optional[Path]) -> dict:
+    """The options assignment.json records (``layup run`` compares them to skip)."""
+    return {"cell": cell_name(cell)}
+
+
+def recorded_cell(assignment: AssignmentArtifact, assignment_path: Path) -> Cell:
+    """The cell ``assignment`` was made in, as it recorded it; BadInput when the file is gone or
+    has changed since (no other cell is ever taken in its place)."""
+    if not assignment.cell.path:
+        raise BadInput("records no cell file; rerun `layup assign`", file=assignment_path)
+    path = resources.resolve_name(assignment.cell.path)
+    if not path.is_file():
+        raise BadInput(f"cell file {assignment.cell.path} not found; rerun `layup assign`", file=assignment_path)
+    if sha256_file(path) != assignment.cell.sha256:
+        raise BadInput(f"cell file {assignment.cell.path} changed since the assignment; rerun `layup assign`",
+                       file=assignment_path)
+    return load_cell(path)
 
 
 def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressFn] = None) -> AssignmentArtifact:
-    """Assign grippers for the plies of ``run_dir`` in ``cell`` (default cells/default.yaml)."""
+    """Assign grippers for the plies of ``run_dir`` in ``cell`` (default: the bundled default cell)."""
     run_dir = Path(run_dir)
     plies_path = run_dir / "plies.json"
     plies = load_artifact(plies_path, PliesArtifact, stage_hint="layup parse")
-    cell_path = Path(cell or DEFAULT_CELL).resolve()
-    loaded = load_cell(cell_path)
+    recorded = params(cell)
+    loaded = load_cell(resources.resolve_name(recorded["cell"]))
     with staged_outputs(run_dir, "assignment.json") as out:
         result = assign(plies, loaded, progress=progress)
         if result.infeasible:
@@ -39,8 +67,8 @@ def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressF
         artifact = AssignmentArtifact(
             producer=Producer(stage="assign"),
             inputs=[input_ref(plies_path, run_dir)] + [input_ref(path, run_dir) for path in loaded.files()],
-            params={"cell": str(cell_path)},
-            cell=CellRef(name=loaded.name, sha256=loaded.sha256, path=str(cell_path)),
+            params=recorded,
+            cell=CellRef(name=loaded.name, sha256=loaded.sha256, path=recorded["cell"]),
             robots=result.robots,
             part_pose=Pose(position=X_CP[:3, 3].tolist(), rotation=X_CP[:3, :3].tolist()),
             mold=MoldInfo(**result.mold.info()),

@@ -1,8 +1,9 @@
 """Stage 1, parse: plybook → plies.json, dependencies.json, hasse.svg.
 
-Read the plybook (hardened), resolve its materials against the library, measure
-each ply (area, perimeter, minimum rectangle, curvature), fit the tool surface,
-find overlaps on it and derive the placement order.
+Read the plybook (hardened, ``pipeline.plybook.reader``), resolve its materials
+(``pipeline.plybook.materials``), measure each ply and fit the tool surface
+(``pipeline.plybook.records``), find overlaps on the unrolled surface
+(``pipeline.geometry.overlap``) and derive the placement order (``pipeline.ordering``).
 """
 
 from __future__ import annotations
@@ -12,89 +13,31 @@ from typing import Optional
 
 import numpy as np
 
-from pipeline.artifacts import (
-    Curvature, DependenciesArtifact, MaterialProps, Mesh, MinRect, PliesArtifact, Ply, Producer, ToolSurface,
-)
+from pipeline import resources
+from pipeline.artifacts import DependenciesArtifact, MaterialProps, PliesArtifact, Producer
 from pipeline.errors import BadInput
-from pipeline.geometry.fit import classify_curvature
-from pipeline.geometry.measure import (
-    area_attribute_m2, mesh_area_mm2, mesh_centroid, polyline_length_mm, signed_areas_2d, top_normals,
-)
 from pipeline.geometry.overlap import overlap_areas
-from pipeline.geometry.rectangle import min_area_rectangle
-from pipeline.geometry.surface import fit_tool_surface, unroll
-from pipeline.ordering import hasse_svg, placement_order
+from pipeline.geometry.surface import unroll
+from pipeline.ordering import placement_order
 from pipeline.plybook.materials import load_library, resolve_materials
-from pipeline.plybook.reader import RawPly, read_plybook
-from pipeline.runfiles import input_ref, staged_outputs
+from pipeline.plybook.reader import read_plybook
+from pipeline.plybook.records import measure_ply, tool_surface
 from pipeline.progress import ProgressFn, progress_or_silent
-
-MATERIAL_LIBRARY = Path(__file__).resolve().parents[2] / "data" / "materials.json"
-AREA_TOLERANCE = 0.03  # warn when the AREA (PERIMETER) attribute is further off the mesh's (contour's)
-CG_TOLERANCE = 0.02    # warn when the CG attribute is further than this share of the ply's diagonal
+from pipeline.report.hasse import hasse_svg
+from pipeline.runfiles import input_ref, staged_outputs
 
 
-def _rounded(array: np.ndarray, digits: int = 4) -> list:
-    return np.round(np.asarray(array, dtype=float), digits).tolist()
-
-
-def measure_ply(raw: RawPly, file: Path, warnings: list[str]) -> Ply:
-    """The ``Ply`` record of one raw ply: geometry measured, attributes cross-checked."""
-    area_mm2 = mesh_area_mm2(raw.nodes_3d, raw.triangles)
-    if not area_mm2 > 0:
-        raise BadInput("Mesh_3D has zero area", file=file, ply=raw.name)
-    area_m2 = area_mm2 / 1e6
-    signed = signed_areas_2d(raw.nodes_2d, raw.triangles)
-    flat_m2 = float(np.abs(signed).sum()) / 1e6
-    flipped = int(min((signed > 0).sum(), (signed < 0).sum()))
-    if flipped:
-        warnings.append(f"ply {raw.name!r}: the flat pattern folds over: {flipped} of {len(signed)} Mesh_2D "
-                        "triangles are turned the other way")
-    if abs(flat_m2 / area_m2 - 1) > AREA_TOLERANCE:
-        warnings.append(f"ply {raw.name!r}: the flat pattern's mesh area {flat_m2:.4f} m² differs from the "
-                        f"form's {area_m2:.4f} m² by more than {AREA_TOLERANCE:.0%}")
-    attribute_m2 = None
-    if raw.area_attribute is not None:
-        attribute_m2 = area_attribute_m2(raw.area_attribute, area_m2)
-        if abs(attribute_m2 / area_m2 - 1) > AREA_TOLERANCE:
-            warnings.append(f"ply {raw.name!r}: AREA attribute {raw.area_attribute:g} is {attribute_m2:.4f} m², "
-                            f"the mesh gives {area_m2:.4f} m² (more than {AREA_TOLERANCE:.0%} off)")
-    perimeter = polyline_length_mm(raw.contour_3d)
-    if raw.perimeter_attribute_mm and abs(raw.perimeter_attribute_mm / perimeter - 1) > AREA_TOLERANCE:
-        warnings.append(f"ply {raw.name!r}: PERIMETER attribute {raw.perimeter_attribute_mm:g} mm, the contour "
-                        f"gives {perimeter:.1f} mm")
-    rect = min_area_rectangle(np.vstack([raw.contour_2d, raw.nodes_2d]))
-    fit = classify_curvature(raw.nodes_3d, float(np.hypot(*rect.size)))
-    if fit.kind == "single":
-        curvature = Curvature(class_="single", radius_mm=round(fit.cylinder.radius, 3),
-                              axis=_rounded(fit.cylinder.axis, 6), axis_point=_rounded(fit.cylinder.axis_point, 3),
-                              rms_error_mm=round(fit.rms_error_mm, 4))
-    else:
-        curvature = Curvature(class_=fit.kind, normal=_rounded(fit.plane.normal, 6),
-                              rms_error_mm=round(fit.rms_error_mm, 4))
-    cg = mesh_centroid(raw.nodes_3d, raw.triangles)
-    diagonal = float(np.hypot(*rect.size))
-    if raw.cg_mm is not None and np.linalg.norm(raw.cg_mm - cg) > CG_TOLERANCE * diagonal:
-        warnings.append(f"ply {raw.name!r}: CG attribute {np.round(raw.cg_mm, 1).tolist()} mm is "
-                        f"{np.linalg.norm(raw.cg_mm - cg):.0f} mm from the mesh's centroid")
-    return Ply(
-        name=raw.name, index=raw.index, sequence=raw.sequence, group=raw.group, material=raw.material,
-        direction_deg=raw.direction_deg, area_m2=round(area_m2, 7), perimeter_mm=round(perimeter, 3),
-        contour_2d=_rounded(raw.contour_2d), contour_3d=_rounded(raw.contour_3d),
-        mesh=Mesh(nodes_2d=_rounded(raw.nodes_2d), nodes_3d=_rounded(raw.nodes_3d),
-                  triangles=raw.triangles.astype(int).tolist()),
-        curvature=curvature,
-        min_rect_2d=MinRect(center=_rounded(rect.center, 3), size=_rounded(rect.size, 3),
-                            angle_deg=round(rect.angle_deg, 4)),
-        cg_mm=_rounded(cg, 3), area_attribute_m2=attribute_m2,
-    )
+def params(plybook: Path) -> dict:
+    """The options plies.json and dependencies.json record (``layup run`` compares them to skip)."""
+    return {"plybook": resources.bundled_name(Path(plybook)) or str(Path(plybook).resolve())}
 
 
 def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
-        library: Path = MATERIAL_LIBRARY) -> tuple[PliesArtifact, DependenciesArtifact]:
+        library: Optional[Path] = None) -> tuple[PliesArtifact, DependenciesArtifact]:
     """Parse ``plybook`` into ``run_dir``: plies.json, dependencies.json, hasse.svg (all or none)."""
     progress = progress_or_silent(progress)
     plybook, run_dir = Path(plybook), Path(run_dir)
+    library = Path(library) if library is not None else resources.material_library()
     if not plybook.is_file():
         raise BadInput("plybook not found", file=plybook)
     with staged_outputs(run_dir, "dependencies.json", also=["plies.json", "hasse.svg"]) as out:
@@ -109,36 +52,24 @@ def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
         for k, ply in enumerate(raw.plies):
             plies.append(measure_ply(ply, plybook, warnings))
             progress("plies measured", k + 1, len(raw.plies))
-
-        nodes = np.vstack([p.nodes_3d for p in raw.plies])
-        ups = np.vstack([np.repeat(top_normals(p.nodes_2d, p.nodes_3d, p.triangles), 3, axis=0)
-                         for p in raw.plies])
-        corners = np.vstack([p.nodes_3d[p.triangles].reshape(-1, 3) for p in raw.plies])
-        fit = fit_tool_surface(corners, ups)
-        tool = ToolSurface(kind=fit.kind, point=_rounded(fit.point, 3),
-                           normal=None if fit.normal is None else _rounded(fit.normal, 6),
-                           axis=None if fit.axis is None else _rounded(fit.axis, 6),
-                           radius_mm=None if fit.radius_mm is None else round(fit.radius_mm, 3),
-                           concave=fit.concave, bounds_min=_rounded(nodes.min(axis=0), 3),
-                           bounds_max=_rounded(nodes.max(axis=0), 3))
-        unrolled = [unroll(p.contour_3d, tool) for p in raw.plies]
-        overlaps = overlap_areas(unrolled, progress=progress)
+        tool = tool_surface(raw.plies)
+        overlaps = overlap_areas([unroll(p.contour_3d, tool) for p in raw.plies], progress=progress)
         order = placement_order(overlaps.overlap)
 
         files = [plybook, library, *dict.fromkeys(raw.files_read)]
         inputs = [input_ref(path, run_dir) for path in files]
-        params = {"plybook": str(plybook.resolve())}
+        recorded = params(plybook)
         plies_artifact = PliesArtifact(
-            producer=Producer(stage="parse"), inputs=inputs, params=params, part=raw.part,
-            plybook=str(plybook.resolve()), materials=materials, tool_surface=tool, plies=plies, warnings=warnings,
+            producer=Producer(stage="parse"), inputs=inputs, params=recorded, part=raw.part,
+            plybook=recorded["plybook"], materials=materials, tool_surface=tool, plies=plies, warnings=warnings,
         )
         names = [p.name for p in plies]
         deps = DependenciesArtifact(
-            producer=Producer(stage="parse"), inputs=inputs, params=params, plies=names,
+            producer=Producer(stage="parse"), inputs=inputs, params=recorded, plies=names,
             direct=order.direct.tolist(), closure=order.closure.tolist(), hasse=order.hasse.tolist(),
             overlap_m2=np.round(overlaps.area_mm2 / 1e6, 6).tolist(),
         )
         out.write_artifact("plies.json", plies_artifact)
         out.write_artifact("dependencies.json", deps)
-        out.write("hasse.svg", hasse_svg(names, order.hasse, f"Placement order of {raw.part}"))
+        out.write("hasse.svg", hasse_svg(deps, rank={}, title=f"Placement order of {raw.part}", standalone=True))
     return plies_artifact, deps

@@ -26,16 +26,24 @@ from pipeline.artifacts import (
     PliesArtifact,
     Producer,
 )
-from pipeline.cell.model import load_cell
 from pipeline.errors import BadInput, LayupError
 from pipeline.planning import pddl
 from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
-from pipeline.planning.solve import APPROACHES, PlanOutcome, plan
-from pipeline.runfiles import input_ref, load_artifact, sha256_file, staged_outputs
+from pipeline.artifacts import APPROACHES
+from pipeline.planning.solve import PlanOutcome, plan
 from pipeline.progress import ProgressFn, progress_or_silent
+from pipeline.runfiles import input_ref, load_artifact, staged_outputs
+from pipeline.stages.assign import recorded_cell
 
 PDDL_FILES = ["pddl/domain.pddl", "pddl/problem.pddl", "pddl/names.json"]
+
+
+def params(approach: str = "parallel", planner: Optional[str] = None, time_limit: float = 60.0,
+           durations: str = "abstract", compare: bool = False) -> dict:
+    """The options plan.json records (``layup run`` compares them to skip)."""
+    return {"approach": approach, "planner": planner, "time_limit": time_limit, "durations": durations,
+            "compare": compare}
 
 
 def run(
@@ -57,8 +65,8 @@ def run(
     engine_for(approach, planner)  # unknown / unsuitable / missing planner fails before any work
 
     instance, assignment, plies, cell, inputs = load_instance(run_dir, durations, progress=progress)
-    params = {"approach": approach, "planner": planner, "time_limit": time_limit, "durations": durations, "compare": compare}
-    step_seconds = cell.spec.step_seconds if (cell is not None and durations == "abstract") else None
+    recorded = params(approach, planner, time_limit, durations, compare)
+    step_seconds = cell.spec.step_seconds if durations == "abstract" else None
 
     # With compare, the exact scheduler runs first: its proven optimum is then every other plan's lower bound
     order = [approach]
@@ -83,7 +91,7 @@ def run(
         return PlanArtifact(
             producer=Producer(stage="plan"),
             inputs=inputs,
-            params=params if outcome is main else {**params, "approach": outcome.approach, "planner": None},
+            params=recorded if outcome is main else {**recorded, "approach": outcome.approach, "planner": None},
             approach=outcome.approach,
             planner=outcome.planner,
             status=outcome.status,
@@ -136,13 +144,13 @@ def run(
                     )
             out.write_artifact(
                 "comparison.json",
-                ComparisonArtifact(producer=Producer(stage="plan"), inputs=inputs, params=params, results=rows),
+                ComparisonArtifact(producer=Producer(stage="plan"), inputs=inputs, params=recorded, results=rows),
             )
     return result
 
 
 def load_instance(run_dir: Path, durations: str = "abstract", progress: Optional[ProgressFn] = None):
-    """(instance, assignment, plies, cell or None, inputs) of a run folder: the scheduling model and what made it."""
+    """(instance, assignment, plies, cell, inputs) of a run folder: the scheduling model and what made it."""
     run_dir = Path(run_dir)
     assignment_path = run_dir / "assignment.json"
     dependencies_path = run_dir / "dependencies.json"
@@ -151,26 +159,11 @@ def load_instance(run_dir: Path, durations: str = "abstract", progress: Optional
     dependencies = load_artifact(dependencies_path, DependenciesArtifact, stage_hint="layup parse")
     plies = load_artifact(plies_path, PliesArtifact, stage_hint="layup parse")
     inputs = [input_ref(p, run_dir) for p in (assignment_path, dependencies_path, plies_path)]
-    cell = _cell_of(assignment, assignment_path, required=durations == "kinematic")
-    if cell is not None and durations == "kinematic":
+    cell = recorded_cell(assignment, assignment_path)
+    if durations == "kinematic":
         inputs += [input_ref(path, run_dir) for path in cell.files()]  # the motions' limits: URDFs, grippers
     instance = build_instance(
         assignment, dependencies, [p.name for p in plies.plies], durations, cell,
         assignment_file=str(assignment_path), plies=plies, progress=progress,
     )
     return instance, assignment, plies, cell, inputs
-
-
-def _cell_of(assignment: AssignmentArtifact, assignment_path: Path, *, required: bool):
-    """The cell the assignment was made in (for step_seconds and kinematic durations)."""
-    path = Path(assignment.cell.path) if assignment.cell.path else None
-    if path is None or not path.is_file():
-        if required:
-            where = assignment.cell.path or "(no cell.path recorded)"
-            raise BadInput(f"cell file {where} not found; kinematic durations need it", file=assignment_path)
-        return None
-    if sha256_file(path) != assignment.cell.sha256:
-        if required:
-            raise BadInput(f"cell file {path} changed since the assignment; rerun `layup assign`", file=assignment_path)
-        return None
-    return load_cell(path)

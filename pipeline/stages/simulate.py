@@ -12,15 +12,21 @@ from pathlib import Path
 from typing import Optional
 
 from pipeline.artifacts import AssignmentArtifact, PlanArtifact, PliesArtifact, Producer, SimulationArtifact
-from pipeline.cell.model import load_cell
 from pipeline.cell.motion import assigned_mold
 from pipeline.errors import BadInput, Infeasible
 from pipeline.physics.simulator import ActionError, SimulationDiverged, simulate
 from pipeline.physics.video import CAMERAS
-from pipeline.runfiles import input_ref, load_artifact, resolve_recorded, staged_outputs
+from pipeline.runfiles import input_ref, load_artifact, staged_outputs
+from pipeline.stages.assign import recorded_cell
 from pipeline.progress import ProgressFn, progress_or_silent
 
 VIDEO = "layup.mp4"
+
+
+def params(video: bool = True, camera: str = "overview", time_lapse: Optional[float] = None,
+           max_plies: Optional[int] = None) -> dict:
+    """The options simulation.json records (``layup run`` compares them to skip)."""
+    return {"video": video, "camera": camera, "time_lapse": time_lapse, "max_plies": max_plies}
 
 
 def run(
@@ -48,9 +54,8 @@ def run(
         raise BadInput(f"--max-plies must be at least 1, got {max_plies}")
     if plan.status == "unsolvable" or not plan.actions:
         raise Infeasible("the plan has no actions to simulate", file=plan_path)
-    cell_path = resolve_recorded(assignment.cell.path, run_dir) if assignment.cell.path else None
-    cell = load_cell(cell_path)
-    unit_s = 1.0 if plan.time_unit == "s" else (plan.step_seconds or cell.spec.step_seconds)
+    cell = recorded_cell(assignment, assignment_path)
+    unit_s = plan.seconds_per_unit(cell.spec.step_seconds)
     mold = assigned_mold(assignment, plies, cell)
 
     with staged_outputs(run_dir, "simulation.json", also=[VIDEO]) as out:
@@ -75,7 +80,7 @@ def run(
         artifact = SimulationArtifact(
             producer=Producer(stage="simulate"),
             inputs=[input_ref(p, run_dir) for p in (plan_path, assignment_path, plies_path)],
-            params={"video": video, "camera": camera, "time_lapse": time_lapse, "max_plies": max_plies},
+            params=params(video, camera, time_lapse, max_plies),
             plies=result.plies,
             collisions=result.collisions,
             overruns=result.overruns,

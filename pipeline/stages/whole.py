@@ -1,8 +1,9 @@
 """``layup run``: every stage in order, skipping those whose inputs and options are unchanged.
 
 A stage is current when each artifact it writes exists, loads through its
-model, was made with the same ``params`` and every input it recorded still
-has the recorded hash. A stage that reruns with identical output leaves the
+model, was made with the same ``params`` (each stage's own ``params()`` builds
+them, for its artifact and for this comparison alike) and every input it
+recorded still has the recorded hash. A stage that reruns with identical output leaves the
 later stages current, since their recorded hashes still match.
 """
 
@@ -22,9 +23,8 @@ from pipeline.artifacts import (
     PliesArtifact,
     SimulationArtifact,
 )
-from pipeline.cell.model import DEFAULT_CELL
-from pipeline.runfiles import inputs_current
 from pipeline.progress import ProgressFn, progress_or_silent
+from pipeline.runfiles import inputs_current
 
 
 @dataclass(frozen=True)
@@ -74,48 +74,21 @@ def run(
     progress = progress_or_silent(progress)
     run_dir = Path(run_dir)
     plybook = Path(plybook)
-    cell_path = Path(cell or DEFAULT_CELL).resolve()
     steps = [
-        Step(
-            "parse",
-            (("plies.json", PliesArtifact), ("dependencies.json", DependenciesArtifact)),
-            {"plybook": str(plybook.resolve())},
-            lambda: parse.run(plybook, run_dir, progress=progress),
-        ),
-        Step(
-            "assign",
-            (("assignment.json", AssignmentArtifact),),
-            {"cell": str(cell_path)},
-            lambda: assign.run(run_dir, cell=cell_path, progress=progress),
-        ),
-        Step(
-            "plan",
-            (("plan.json", PlanArtifact),),
-            {
-                "approach": approach,
-                "planner": planner,
-                "time_limit": time_limit,
-                "durations": durations,
-                "compare": compare,
-            },
-            lambda: plan.run(
-                run_dir,
-                approach=approach,
-                planner=planner,
-                time_limit=time_limit,
-                durations=durations,
-                compare=compare,
-                progress=progress,
-            ),
-        ),
-        Step(
-            "simulate",
-            (("simulation.json", SimulationArtifact),),
-            {"video": video, "camera": camera, "time_lapse": time_lapse, "max_plies": max_plies},
-            lambda: simulate.run(
-                run_dir, video=video, camera=camera, time_lapse=time_lapse, max_plies=max_plies, progress=progress
-            ),
-        ),
+        Step("parse", (("plies.json", PliesArtifact), ("dependencies.json", DependenciesArtifact)),
+             parse.params(plybook),
+             lambda: parse.run(plybook, run_dir, progress=progress)),
+        Step("assign", (("assignment.json", AssignmentArtifact),),
+             assign.params(cell),
+             lambda: assign.run(run_dir, cell=cell, progress=progress)),
+        Step("plan", (("plan.json", PlanArtifact),),
+             plan.params(approach, planner, time_limit, durations, compare),
+             lambda: plan.run(run_dir, approach=approach, planner=planner, time_limit=time_limit,
+                              durations=durations, compare=compare, progress=progress)),
+        Step("simulate", (("simulation.json", SimulationArtifact),),
+             simulate.params(video, camera, time_lapse, max_plies),
+             lambda: simulate.run(run_dir, video=video, camera=camera, time_lapse=time_lapse,
+                                  max_plies=max_plies, progress=progress)),
     ]
     for step in steps:
         if not force and is_current(run_dir, step):
@@ -153,8 +126,7 @@ def summarize(run_dir: Path, page: Path) -> list[str]:
         f"simulated plan: {plan.approach}, makespan {plan.makespan:g} {plan.time_unit}, lower bound {bound}"
     )
     if sim.plies:
-        worst_sag = max(sim.plies, key=lambda p: p.max_sag_mm)
-        worst_place = max(sim.plies, key=lambda p: p.placement_error_mm.max)
+        worst_sag, worst_place = sim.worst("sag"), sim.worst("placement")
         lines.append(f"worst sag: {worst_sag.max_sag_mm:.1f} mm ({worst_sag.name})")
         lines.append(f"worst placement error: {worst_place.placement_error_mm.max:.1f} mm ({worst_place.name})")
     breakaways = [p.name for p in sim.plies if p.breakaway]

@@ -8,7 +8,7 @@ from lxml import etree
 from pydantic import ValidationError
 
 from pipeline.artifacts import DependenciesArtifact, Producer, transitive_closure
-from pipeline.ordering import hasse_layers, hasse_svg, placement_order
+from pipeline.ordering import placement_order
 
 
 @st.composite
@@ -36,8 +36,6 @@ def test_order_properties(overlap):
     assert (hasse <= direct).all()
     assert np.array_equal(transitive_closure(hasse), closure)
     assert not ((hasse @ closure > 0) & (hasse > 0)).any()
-    layers = hasse_layers(hasse)
-    assert all(layers[j] > layers[i] for i, j in zip(*np.nonzero(closure)))
     DependenciesArtifact(producer=Producer(stage="parse"), inputs=[], plies=[f"P{i}" for i in range(n)],
                          direct=direct.tolist(), closure=closure.tolist(), hasse=hasse.tolist())
 
@@ -66,16 +64,3 @@ def test_validator_rejects_a_wrong_closure():
     chain = [[0, 1, 0], [0, 0, 1], [0, 0, 0]]
     with pytest.raises(ValidationError, match="closure"):
         _artifact(chain, chain, chain)
-
-
-def test_hasse_svg_is_wellformed_and_escapes_hostile_names():
-    overlap = np.array([[0, 1, 1], [1, 0, 1], [1, 1, 0]], dtype=bool)
-    order = placement_order(overlap)
-    names = ["<script>alert(1)</script>", "B & C", 'q"uote']
-    svg = hasse_svg(names, order.hasse, "title <x>")
-    root = etree.fromstring(svg.encode())
-    assert root.tag.endswith("svg")
-    assert "<script>" not in svg
-    assert len(root.findall(".//{http://www.w3.org/2000/svg}line")) == int(order.hasse.sum()) == 2
-    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}title")]
-    assert names[1] in texts

@@ -3,6 +3,7 @@
 import lxml.html
 import numpy as np
 import pytest
+from lxml import etree
 from factories.reports import RADIUS, _grip, dependencies_artifact, plies_artifact
 
 from pipeline.artifacts import DependenciesArtifact, Option, Producer, ToolSurface, transitive_closure
@@ -35,6 +36,18 @@ def test_barycentre_order_uncrosses_two_chains():
     # a→d and b→c: sorted by name layer 2 would be [c, d], crossing; the sweep puts d first
     deps = _deps(list("abcd"), [("a", "d"), ("b", "c")])
     assert layered_layout(hasse_graph(deps)) == [["a", "b"], ["d", "c"]]
+
+
+def test_standalone_hasse_file_is_wellformed_svg_and_escapes_hostile_names():
+    names = ["<script>alert(1)</script>", "B & C", 'q"uote']
+    deps = _deps(names, [(names[0], names[1]), (names[1], names[2]), (names[0], names[2])])
+    svg = hasse_svg(deps, rank={}, title="title <x>", standalone=True)
+    root = etree.fromstring(svg.encode())
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    assert "<script>" not in svg
+    assert len(root.findall(".//{http://www.w3.org/2000/svg}path[@class='edge']")) == 2   # a→c is implied
+    titles = [t.text for t in root.iter("{http://www.w3.org/2000/svg}title")]
+    assert "title <x>" in titles and f"{names[0]} before {names[1]}" in titles
 
 
 @pytest.mark.parametrize("concave, sign", [(True, 1.0), (False, -1.0)])

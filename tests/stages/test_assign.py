@@ -8,6 +8,7 @@ import yaml
 from typer.testing import CliRunner
 
 from factories import cells as factories
+from pipeline import resources
 from pipeline.artifacts import AssignmentArtifact
 from pipeline.cell.model import DEFAULT_CELL
 from pipeline.cli import app
@@ -31,12 +32,12 @@ def test_stage_writes_the_assignment_with_inputs_and_params(tmp_path):
     artifact = assign.run(run_dir)
     on_disk = AssignmentArtifact.model_validate_json((run_dir / "assignment.json").read_bytes())
     assert on_disk == artifact
-    assert artifact.params == {"cell": str(DEFAULT_CELL.resolve())}
+    # the shipped cell is named independently of where layup is installed
+    assert artifact.params == {"cell": "bundled:cells/default.yaml"} and artifact.cell.path == "bundled:cells/default.yaml"
     recorded = {ref.path: ref.sha256 for ref in artifact.inputs}
     assert recorded["plies.json"] == sha256_file(plies_path)
-    for name in ("default.yaml", "grippers.yaml", "kr210_linear.urdf"):
-        (path,) = [p for p in recorded if p.endswith(name)]
-        assert recorded[path] == sha256_file(Path(path))
+    for name in ("cells/default.yaml", "cells/grippers.yaml", "cells/urdf/kr210_linear.urdf"):
+        assert recorded[f"bundled:{name}"] == sha256_file(resources.bundled(name))
     assert artifact.cell.name == "two-robot track cell" and artifact.cell.sha256 == sha256_file(DEFAULT_CELL)
     assert artifact.robots == ["rob1", "rob2"]
     assert artifact.part_pose is not None and artifact.mold.kind == "cylinder"

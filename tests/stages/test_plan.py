@@ -198,10 +198,12 @@ def test_stale_assignment_is_refused(run_dir):
         plan.run(run_dir, approach="traditional")
 
 
-def test_kinematic_durations_need_the_cell(run_dir):
+def test_the_recorded_cell_is_required_and_never_replaced(run_dir):
     assignment = json.loads((run_dir / "assignment.json").read_text())
     assignment["cell"]["path"] = str(run_dir / "nowhere.yaml")
     (run_dir / "assignment.json").write_text(json.dumps(assignment))
-    with pytest.raises(BadInput, match="nowhere.yaml not found"):
-        plan.run(run_dir, approach="traditional", durations="kinematic")
-    assert plan.run(run_dir, approach="traditional").step_seconds is None  # abstract: no cell, no step_seconds
+    # kinematic durations need its motions, abstract ones its step_seconds: no default cell stands in
+    for durations in ("kinematic", "abstract"):
+        with pytest.raises(BadInput, match="nowhere.yaml not found"):
+            plan.run(run_dir, approach="traditional", durations=durations)
+    assert not (run_dir / "plan.json").exists()
