@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from pipeline import __version__
-from pipeline.errors import NotFound
+from pipeline.errors import BadInput, NotFound
 from pipeline.geometry.pose import apply, pose, rotation_z
 
 ApproachName = Literal["traditional", "simple", "parallel", "temporal", "optimal"]
@@ -55,16 +55,31 @@ class Artifact(Strict):
 
 
 class MaterialProps(Strict):
-    """A dry fabric as resolved from the plybook and the material library."""
+    """A fabric as resolved from the plybook, the material libraries and the estimation rules
+    (``pipeline.plybook.materials``). A property none of them gives is None; the stage that
+    needs it refuses through :meth:`require`."""
 
     name: str
-    family: Optional[str] = None
-    areal_weight_kg_m2: float = Field(gt=0)
-    thickness_mm: float = Field(gt=0)
-    air_permeable: bool
-    bending_rigidity_Nm: float = Field(gt=0, description="per-width bending rigidity G (N·m²/m = N·m)")
-    max_strain: float = Field(gt=0, description="strain beyond which a held ply tears away from its grippers")
-    source: str = Field(description="where the figures come from: the plybook, the library entry's source, or both")
+    family: Optional[str] = Field(None, description="handling class: DRY_FABRIC or PREPREG")
+    architecture: Optional[str] = Field(None, description="fibre architecture: UD, NCF or woven (None: unknown)")
+    areal_weight_kg_m2: Optional[float] = Field(None, gt=0)
+    thickness_mm: Optional[float] = Field(None, gt=0)
+    air_permeable: Optional[bool] = None
+    bending_rigidity_Nm: Optional[float] = Field(None, gt=0, description="per-width bending rigidity G (N·m²/m = N·m)")
+    max_strain: Optional[float] = Field(None, gt=0, description="strain beyond which a held ply tears away from its grippers")
+    source: str = Field(description="where the figures come from: plybook, library, estimate, joined by +")
+    estimated: list[str] = Field(default_factory=list, description="the properties that are estimates")
+    sources: dict[str, str] = Field(default_factory=dict, description="property → plybook | library FILE | estimate: rule")
+
+    def require(self, *properties: str, stage: str, file=None) -> "MaterialProps":
+        """This material, after checking it knows ``properties``; BadInput naming the material and
+        the first unknown one otherwise (what ``stage`` needs cannot be read or estimated)."""
+        for name in properties:
+            if getattr(self, name) is None:
+                raise BadInput(f"material {self.name!r} gives no {name.replace('_', ' ')} and none can be "
+                               f"estimated from what it gives; {stage} needs it (add it to the plybook or a "
+                               f"--materials library)", file=file)
+        return self
 
 
 class Mesh(Strict):

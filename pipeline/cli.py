@@ -51,6 +51,9 @@ def _main(
     """From a CATIA composites plybook to a scheduled, simulated robot lay-up."""
 
 
+MATERIALS_HELP = "a material library (the schema of data/materials.json) over the bundled one"
+
+
 def default_run_dir(plybook: Path) -> Path:
     return Path("runs") / Path(plybook).stem
 
@@ -98,16 +101,37 @@ def user_errors() -> Iterator[None]:
 def parse(
     plybook: Path = typer.Argument(..., help="CATIA composites XML export"),
     out: Optional[Path] = typer.Option(None, "-o", "--out", help="run folder (default runs/<plybook stem>)"),
+    materials: Optional[Path] = typer.Option(None, "--materials", help=MATERIALS_HELP),
 ) -> None:
     """Read a plybook: plies, geometry, placement order (plies.json, dependencies.json)."""
     from pipeline.stages import parse as stage
 
     with user_errors(), progress_bar() as progress:
-        plies, deps = stage.run(plybook, out or default_run_dir(plybook), progress=progress)
+        plies, deps = stage.run(plybook, out or default_run_dir(plybook), progress=progress, materials=materials)
     n_edges = sum(map(sum, deps.hasse))
     console.print(f"parsed {len(plies.plies)} plies of {plies.part!r}; {n_edges} direct successions (Hasse)")
     for warning in plies.warnings:
         console.print(f"[yellow]warning:[/] {warning}", highlight=False)
+
+
+@app.command()
+def materials(run_dir: Path = typer.Argument(..., metavar="RUN")) -> None:
+    """Show each material's resolved properties and where each came from (plybook, library, estimate)."""
+    from pipeline.artifacts import PliesArtifact
+    from pipeline.plybook.materials import LABELS, PROPERTIES
+    from pipeline.runfiles import load_artifact
+
+    with user_errors():
+        plies = load_artifact(Path(run_dir) / "plies.json", PliesArtifact, stage_hint="layup parse")
+    for material in plies.materials:
+        typer.echo(f"{material.name}  ({material.source})")
+        for key in PROPERTIES:
+            value = getattr(material, key)
+            shown = "unknown" if value is None else (f"{value:g}" if isinstance(value, float) else str(value))
+            mark = " *" if key in material.estimated else ""
+            typer.echo(f"  {LABELS[key]:20s} {shown:>12s}{mark}  {material.sources.get(key, '—')}")
+    if any(m.estimated for m in plies.materials):
+        typer.echo("* estimated: state it in the plybook or a --materials library to replace the estimate")
 
 
 @app.command()
@@ -200,6 +224,7 @@ def report(run_dir: Path = typer.Argument(..., metavar="RUN")) -> None:
 def run(
     plybook: Optional[Path] = typer.Argument(None, help="plybook (default: the bundled sample)"),
     cell: Optional[Path] = typer.Option(None, "--cell"),
+    materials: Optional[Path] = typer.Option(None, "--materials", help=MATERIALS_HELP),
     out: Optional[Path] = typer.Option(None, "-o", "--out", help="run folder (default runs/<plybook stem>)"),
     approach: Approach = typer.Option("parallel", "--approach", "-a", help="the plan that is simulated"),
     planner: Optional[str] = typer.Option(None, "--planner"),
@@ -221,6 +246,7 @@ def run(
             plybook,
             out or default_run_dir(plybook),
             cell=cell,
+            materials=materials,
             approach=approach.value,
             planner=planner,
             time_limit=time_limit,

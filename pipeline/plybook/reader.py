@@ -42,7 +42,8 @@ class RawMaterial:
     """A ``Material`` of the file: only the properties it states (SI-ish units as named)."""
 
     name: str
-    family: Optional[str] = None
+    family: Optional[str] = None          # FAMILY: the handling class (dry fabric, prepreg), as the file says it
+    architecture: Optional[str] = None    # V5R18 Type: the fibre architecture (Uni-dir, Bi-dir, …), as the file says it
     areal_weight_kg_m2: Optional[float] = None
     thickness_mm: Optional[float] = None
     air_permeable: Optional[bool] = None
@@ -232,7 +233,8 @@ def _materials(root: etree._Element, ctx: _Context, to_mm: float, weight_unit: f
                 raise ctx.fail(f"{what} has {label} {value:g}, not positive")
         found[name] = RawMaterial(
             name=name,
-            family=a.get("FAMILY") or child("Family", "Type"),
+            family=a.get("FAMILY") or child("Family"),
+            architecture=a.get("TYPE") or child("Type"),
             areal_weight_kg_m2=weight_kg,
             thickness_mm=None if thickness is None else thickness * to_mm,
             air_permeable=_yes_no(a.get("AIR_PERMEABLE") or child("Air_permeable"), ctx, f"{what} air permeability"),

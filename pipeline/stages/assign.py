@@ -56,6 +56,9 @@ def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressF
     run_dir = Path(run_dir)
     plies_path = run_dir / "plies.json"
     plies = load_artifact(plies_path, PliesArtifact, stage_hint="layup parse")
+    for material in plies.materials:   # what the assignment's rules and every later stage work with
+        material.require("areal_weight_kg_m2", "thickness_mm", "air_permeable", "bending_rigidity_Nm", "max_strain",
+                         stage="assign", file=plies_path)
     recorded = params(cell)
     loaded = load_cell(resources.resolve_name(recorded["cell"]))
     with staged_outputs(run_dir, "assignment.json") as out:

@@ -19,7 +19,7 @@ from pipeline.errors import BadInput
 from pipeline.geometry.overlap import overlap_areas
 from pipeline.geometry.surface import unroll
 from pipeline.ordering import placement_order
-from pipeline.plybook.materials import load_library, resolve_materials
+from pipeline.plybook.materials import layered, load_library, resolve_materials
 from pipeline.plybook.reader import read_plybook
 from pipeline.plybook.records import measure_ply, tool_surface
 from pipeline.progress import ProgressFn, progress_or_silent
@@ -27,27 +27,33 @@ from pipeline.report.hasse import hasse_svg
 from pipeline.runfiles import input_ref, staged_outputs
 
 
-def params(plybook: Path) -> dict:
+def _name(path: Path) -> str:
+    return resources.bundled_name(Path(path)) or str(Path(path).resolve())
+
+
+def params(plybook: Path, materials: Optional[Path] = None) -> dict:
     """The options plies.json and dependencies.json record (``layup run`` compares them to skip)."""
-    return {"plybook": resources.bundled_name(Path(plybook)) or str(Path(plybook).resolve())}
+    return {"plybook": _name(plybook), "materials": None if materials is None else _name(materials)}
 
 
 def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
-        library: Optional[Path] = None) -> tuple[PliesArtifact, DependenciesArtifact]:
-    """Parse ``plybook`` into ``run_dir``: plies.json, dependencies.json, hasse.svg (all or none)."""
+        materials: Optional[Path] = None) -> tuple[PliesArtifact, DependenciesArtifact]:
+    """Parse ``plybook`` into ``run_dir``: plies.json, dependencies.json, hasse.svg (all or none).
+
+    ``materials``: a user's material library (the schema of data/materials.json) whose entries
+    win over the bundled library's."""
     progress = progress_or_silent(progress)
     plybook, run_dir = Path(plybook), Path(run_dir)
-    library = Path(library) if library is not None else resources.material_library()
     if not plybook.is_file():
         raise BadInput("plybook not found", file=plybook)
+    libraries = ([Path(materials)] if materials is not None else []) + [resources.material_library()]
     with staged_outputs(run_dir, "dependencies.json", also=["plies.json", "hasse.svg"]) as out:
         raw = read_plybook(plybook)
         used = {}
         for ply in raw.plies:
             used.setdefault(ply.material, ply.name)
-        materials = [MaterialProps(**props)
-                     for props in resolve_materials(used, raw.materials, load_library(library), plybook)]
-        warnings: list[str] = []
+        resolved, warnings = resolve_materials(used, raw.materials, layered(*map(load_library, libraries)), plybook)
+        fabrics = [MaterialProps(**props) for props in resolved]
         plies = []
         for k, ply in enumerate(raw.plies):
             plies.append(measure_ply(ply, plybook, warnings))
@@ -56,12 +62,12 @@ def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
         overlaps = overlap_areas([unroll(p.contour_3d, tool) for p in raw.plies], progress=progress)
         order = placement_order(overlaps.overlap)
 
-        files = [plybook, library, *dict.fromkeys(raw.files_read)]
+        files = [plybook, *libraries, *dict.fromkeys(raw.files_read)]
         inputs = [input_ref(path, run_dir) for path in files]
-        recorded = params(plybook)
+        recorded = params(plybook, materials)
         plies_artifact = PliesArtifact(
             producer=Producer(stage="parse"), inputs=inputs, params=recorded, part=raw.part,
-            plybook=recorded["plybook"], materials=materials, tool_surface=tool, plies=plies, warnings=warnings,
+            plybook=recorded["plybook"], materials=fabrics, tool_surface=tool, plies=plies, warnings=warnings,
         )
         names = [p.name for p in plies]
         deps = DependenciesArtifact(

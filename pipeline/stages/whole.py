@@ -55,6 +55,7 @@ def run(
     run_dir: Path,
     *,
     cell: Optional[Path] = None,
+    materials: Optional[Path] = None,
     approach: str = "parallel",
     planner: Optional[str] = None,
     time_limit: float = 60.0,
@@ -76,8 +77,8 @@ def run(
     plybook = Path(plybook)
     steps = [
         Step("parse", (("plies.json", PliesArtifact), ("dependencies.json", DependenciesArtifact)),
-             parse.params(plybook),
-             lambda: parse.run(plybook, run_dir, progress=progress)),
+             parse.params(plybook, materials),
+             lambda: parse.run(plybook, run_dir, progress=progress, materials=materials)),
         Step("assign", (("assignment.json", AssignmentArtifact),),
              assign.params(cell),
              lambda: assign.run(run_dir, cell=cell, progress=progress)),

@@ -5,12 +5,13 @@ from pathlib import Path
 
 import pytest
 
+from pipeline import resources
 from pipeline.artifacts import MaterialProps
 from pipeline.errors import BadInput
-from pipeline.plybook.materials import load_library, peirce_rigidity_Nm, resolve_materials
+from pipeline.plybook.materials import load_library, normalise_architecture, peirce_rigidity_Nm, resolve_materials
 from pipeline.plybook.reader import RawMaterial
 
-LIBRARY = Path(__file__).resolve().parents[2] / "data" / "materials.json"
+LIBRARY = resources.material_library()
 
 
 def test_library_has_the_fabrics_the_project_needs():
@@ -40,28 +41,69 @@ def test_peirce_formula_units():
 def test_file_values_override_and_library_fills_the_rest(tmp_path):
     library = load_library(LIBRARY)
     in_file = {"CF-NCF-300": RawMaterial("CF-NCF-300", areal_weight_kg_m2=0.32, thickness_mm=0.35)}
-    (props,) = resolve_materials({"CF-NCF-300": "P1"}, in_file, library, tmp_path / "b.xml")
+    (props,), warnings = resolve_materials({"CF-NCF-300": "P1"}, in_file, library, tmp_path / "b.xml")
     assert props["areal_weight_kg_m2"] == 0.32 and props["thickness_mm"] == 0.35
     assert props["bending_rigidity_Nm"] == library["CF-NCF-300"]["bending_rigidity_Nm"]
-    assert props["air_permeable"] is False
-    assert "plybook" in props["source"] and "library" in props["source"]
+    assert props["air_permeable"] is False and props["architecture"] == "NCF"
+    assert props["source"] == "library+plybook" and props["estimated"] == [] and warnings == []
+    assert props["sources"]["thickness_mm"] == "plybook"
+    assert props["sources"]["max_strain"] == "library materials.json"
     MaterialProps(**props)
 
 
 def test_unknown_material_refused_naming_the_first_ply(tmp_path):
-    with pytest.raises(BadInput, match="neither defined in the file nor in the material library") as info:
+    with pytest.raises(BadInput, match="neither defined in the file nor in a material library") as info:
         resolve_materials({"Unobtainium": "Ply_9"}, {}, load_library(LIBRARY), tmp_path / "b.xml")
     assert info.value.ply == "Ply_9"
 
 
-def test_file_only_material_must_be_complete(tmp_path):
-    partial = {"Mystery": RawMaterial("Mystery", areal_weight_kg_m2=0.2, thickness_mm=0.2, air_permeable=False)}
-    with pytest.raises(BadInput, match="bending rigidity, max strain"):
-        resolve_materials({"Mystery": "P"}, partial, {}, tmp_path / "b.xml")
-    complete = {"Mystery": RawMaterial("Mystery", areal_weight_kg_m2=0.2, thickness_mm=0.2, air_permeable=True,
-                                       bending_rigidity_Nm=1e-4, max_strain=0.03)}
-    (props,) = resolve_materials({"Mystery": "P"}, complete, {}, tmp_path / "b.xml")
-    assert props["source"] == "plybook" and props["air_permeable"] is True
+def test_a_material_only_in_the_file_is_estimated_and_says_so(tmp_path):
+    # as V5R18 exports it: a Type, thicknesses and a surfacic weight, nothing mechanical
+    ud = {"Carbon UD": RawMaterial("Carbon UD", architecture="Uni-dir", areal_weight_kg_m2=0.15, thickness_mm=0.2)}
+    (props,), warnings = resolve_materials({"Carbon UD": "P"}, ud, {}, tmp_path / "b.xml")
+    assert props["architecture"] == "UD" and props["family"] == "DRY_FABRIC"   # Type is no handling class
+    assert set(props["estimated"]) == {"family", "bending_rigidity_Nm", "max_strain", "air_permeable"}
+    # the UD rule reproduces the library's open UD entry it is anchored on
+    anchor = load_library(LIBRARY)["CF-UD-150-OPEN"]
+    assert props["bending_rigidity_Nm"] == pytest.approx(anchor["bending_rigidity_Nm"], rel=2e-3)
+    assert props["max_strain"] == anchor["max_strain"] and props["air_permeable"] is True
+    assert props["sources"]["bending_rigidity_Nm"].startswith("estimate: Peirce")
+    assert len(warnings) == 1 and "estimated" in warnings[0] and "'Carbon UD'" in warnings[0]
+    MaterialProps(**props)
+
+
+def test_estimates_scale_with_areal_weight_and_fill_thickness(tmp_path):
+    heavy = {"NCF-600": RawMaterial("NCF-600", family="DRY_FABRIC", architecture="Biaxial", areal_weight_kg_m2=0.6)}
+    (props,), _ = resolve_materials({"NCF-600": "P"}, heavy, {}, tmp_path / "b.xml")
+    anchor = load_library(LIBRARY)["CF-NCF-600"]     # the scaling's second anchor
+    assert props["bending_rigidity_Nm"] == pytest.approx(anchor["bending_rigidity_Nm"], rel=0.01)
+    assert props["thickness_mm"] == pytest.approx(0.6 / (1.78 * 0.55), rel=1e-3)
+    assert "family" not in props["estimated"] and "thickness_mm" in props["estimated"]
+
+
+def test_unknown_architecture_warns_and_nothing_known_stays_unknown(tmp_path):
+    odd = {"Mystery": RawMaterial("Mystery", architecture="Gizmo 9000")}
+    (props,), warnings = resolve_materials({"Mystery": "P"}, odd, {}, tmp_path / "b.xml")
+    assert props["architecture"] is None and "unknown fibre architecture 'Gizmo 9000'" in warnings[0]
+    assert props["areal_weight_kg_m2"] is None and props["thickness_mm"] is None   # nothing to estimate from
+    material = MaterialProps(**props)
+    with pytest.raises(BadInput, match="material 'Mystery' gives no areal weight .* assign needs it"):
+        material.require("areal_weight_kg_m2", stage="assign")
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("Uni-dir", "UD"), ("UD", "UD"), ("Unidirectional", "UD"), ("Bi-dir", "woven"), ("Biaxial", "NCF"),
+    ("NCF", "NCF"), ("Woven", "woven"), ("Fabric", "woven"), ("2x2 Twill", "woven"), ("Quadraxial NCF", "NCF"),
+    ("Gizmo 9000", None), ("", None),
+])
+def test_architecture_names_are_normalised(name, expected):
+    assert normalise_architecture(name) == expected
+
+
+def test_prepreg_is_a_handling_class(tmp_path):
+    prepreg = {"PP": RawMaterial("PP", family="Carbon Prepreg", architecture="UD", areal_weight_kg_m2=0.3)}
+    (props,), _ = resolve_materials({"PP": "P"}, prepreg, {}, tmp_path / "b.xml")
+    assert props["family"] == "PREPREG" and props["architecture"] == "UD"
 
 
 def test_broken_library_refused(tmp_path):

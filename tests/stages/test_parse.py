@@ -42,7 +42,7 @@ def test_fuselage_artifacts(fuselage):
     run_dir, plies, deps = fuselage
     assert {p.name for p in run_dir.iterdir()} == OUTPUTS
     # the shipped sample is named independently of where layup is installed
-    assert plies.params == {"plybook": "bundled:data/fuselage_section.xml"} == deps.params
+    assert plies.params == {"plybook": "bundled:data/fuselage_section.xml", "materials": None} == deps.params
     assert plies.plybook == "bundled:data/fuselage_section.xml"
     assert [Path(ref.path).name for ref in plies.inputs] == ["fuselage_section.xml", "materials.json"]
     assert len(plies.plies) == 23 and deps.plies == [p.name for p in plies.plies]
