@@ -438,6 +438,47 @@ class PlyOutcome(Strict):
     placement_error_mm: PlacementError
     max_gripper_load_N: Optional[float] = None
     particles: Optional[int] = None
+    fibre_deviation_deg: Optional[PlacementError] = Field(
+        None, description="mean and max angle of the laid ply's fibre direction against its DIRECTION on the form")
+    slide_mm: Optional[float] = Field(None, description="how far the ply moved after its last release")
+    lost: bool = Field(False, description="the ply left the form")
+    settled_nodes_3d: Optional[list[Vec3]] = Field(
+        None, description="settled position of every Mesh_3D node, part frame, mm, in plies.json's order")
+
+
+VerdictKind = Literal["lost", "breakaway", "slid", "placement", "fibre", "fold", "collision", "overrun"]
+
+
+class VerdictReason(Strict):
+    kind: VerdictKind
+    ply: Optional[str] = None
+    detail: str = Field(description="one line")
+
+
+class Verdict(Strict):
+    """Whether the simulated lay-up is one a cell could run: ``ok`` only when every check held."""
+
+    status: Literal["ok", "failed"]
+    reasons: list[VerdictReason] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _failed_iff_reasons(self):
+        if (self.status == "failed") != bool(self.reasons):
+            raise ValueError("a verdict is failed exactly when it gives reasons")
+        return self
+
+    def line(self) -> str:
+        """One line for the terminal: ``verdict: ok`` or ``verdict: failed (3 reasons: …)``."""
+        if self.status == "ok":
+            return "verdict: ok"
+        shown = "; ".join(f"{r.kind}{f' {r.ply}' if r.ply else ''}: {r.detail}" for r in self.reasons[:3])
+        more = f"; and {len(self.reasons) - 3} more" if len(self.reasons) > 3 else ""
+        return f"verdict: FAILED ({len(self.reasons)} reason{'s' if len(self.reasons) > 1 else ''}: {shown}{more})"
+
+
+class RobotDistance(Strict):
+    value: float = Field(description="mm")
+    time: float = Field(description="simulated process time, s")
 
 
 class Collision(Strict):
@@ -460,6 +501,8 @@ class SimulationArtifact(Artifact):
     wall_seconds: float
     video: Optional[str]
     time_lapse: Optional[float] = None
+    min_robot_distance_mm: Optional[RobotDistance] = None
+    verdict: Optional[Verdict] = Field(None, description="None only in files made before verdicts existed")
 
     def worst(self, metric: Literal["sag", "placement"]) -> Optional[PlyOutcome]:
         """The ply with the largest sag or placement error (see :func:`worst_outcome`)."""

@@ -51,9 +51,16 @@ class StaleInput(BadInput):
 
 
 class Infeasible(LayupError):
-    """The job cannot be done: no gripper option, no plan, a diverging simulation (exit 3)."""
+    """The job cannot be done: no gripper option, no plan, a diverging simulation (exit 3).
+
+    ``plies`` maps each ply that is the cause to its reason (for the review page of a run
+    that stopped here)."""
 
     exit_code = 3
+
+    def __init__(self, fault: str, *, plies: dict[str, str] | None = None, **context):
+        self.plies = dict(plies or {})
+        super().__init__(fault, **context)
 
 
 class InternalFault(LayupError):

@@ -108,8 +108,13 @@ def _label_spot(visible, label: str, scale: float):
     return None
 
 
-def mold_map_svg(plies: PliesArtifact, rank: Mapping[str, int], *, rank_caption: str = "placed") -> str:
-    """The overview map as an ``<svg>``; ``rank`` maps ply → placement rank (0-based) for colours."""
+INFEASIBLE_COLOUR = "#c62828"
+
+
+def mold_map_svg(plies: PliesArtifact, rank: Mapping[str, int], *, rank_caption: str = "placed",
+                 faults: Mapping[str, str] = {}) -> str:
+    """The overview map as an ``<svg>``; ``rank`` maps ply → placement rank (0-based) for colours;
+    ``faults`` maps each ply no gripper can take to its reason (drawn red and dashed, reason in its title)."""
     contours = developed_contours(plies)
     if not contours:
         return '<p class="missing">no ply has a 3-D contour to draw</p>'
@@ -144,8 +149,12 @@ def mold_map_svg(plies: PliesArtifact, rank: Mapping[str, int], *, rank_caption:
         order = f"{rank_caption} #{rank[ply.name] + 1}" if ply.name in rank else "not placed by the plan"
         title = (f"{ply.name}: layer {ply.index + 1} of {len(plies.plies)}, {order}; {ply.material},"
                  f" {fmt(ply.direction_deg)}°, {fmt(ply.area_m2)} m²")
-        out.append(f'<g class="ply" data-ply="{esc(ply.name)}"><title>{esc(title)}</title>'
-                   f'<polygon points="{_points(frame.px(contours[ply.name]))}" fill="{colour}" stroke="{colour}"/></g>')
+        kind, stroke = "ply", f'stroke="{colour}"'
+        if ply.name in faults:
+            kind, title = "ply infeasible", f"{title}; INFEASIBLE: {faults[ply.name]}"
+            stroke = f'stroke="{INFEASIBLE_COLOUR}" stroke-width="3" stroke-dasharray="8 4"'
+        out.append(f'<g class="{kind}" data-ply="{esc(ply.name)}"><title>{esc(title)}</title>'
+                   f'<polygon points="{_points(frame.px(contours[ply.name]))}" fill="{colour}" {stroke}/></g>')
     # labels last, each where its ply shows from above and the label fits
     for k, ply in enumerate(by_index):
         above = [shapes[p.name] for p in by_index[k + 1 :]]

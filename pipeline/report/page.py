@@ -49,11 +49,23 @@ class Source:
 
 
 @dataclass
+class Stop:
+    """Where and why a run stopped early: the stage, its exit status, its one line, and each ply
+    that caused it with its reason (an infeasible assignment's plies)."""
+
+    stage: str
+    exit_code: int
+    line: str
+    plies: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
 class RunArtifacts:
-    """Everything present in a run folder, loaded and checked; only ``plies`` is required."""
+    """Everything present in a run folder, loaded and checked; ``plies`` is None only when the run
+    stopped at parse."""
 
     run: str  # how the run folder is named in commands on the page
-    plies: PliesArtifact
+    plies: Optional[PliesArtifact]
     dependencies: Optional[DependenciesArtifact] = None
     assignment: Optional[AssignmentArtifact] = None
     plan: Optional[PlanArtifact] = None
@@ -62,15 +74,44 @@ class RunArtifacts:
     simulation: Optional[SimulationArtifact] = None
     video: Optional[str] = None  # the video's file name, when the file is beside the page
     sources: list[Source] = field(default_factory=list)
+    stopped: Optional[Stop] = None
 
 
 def _missing(what: str, command: str) -> str:
     return f'<p class="missing">{esc(what)}: run <code>{esc(command)}</code></p>'
 
 
+def _banner(run: RunArtifacts) -> str:
+    """The page's first lines: where the run stopped, or the simulation's verdict."""
+    if run.stopped is not None:
+        stop = run.stopped
+        listing = "".join(f"<li><b>{esc(name)}</b>: {esc(reason)}</li>" for name, reason in stop.plies.items())
+        return (f'<section id="verdict" class="verdict bad"><h2>Stopped at {esc(stop.stage)} (exit {stop.exit_code})'
+                f"</h2><p>{esc(stop.line)}</p>{f'<ul>{listing}</ul>' if listing else ''}"
+                "<p>The page shows what the run has so far.</p></section>")
+    verdict = run.simulation.verdict if run.simulation else None
+    if verdict is None:
+        return ""
+    if verdict.status == "ok":
+        return ('<section id="verdict" class="verdict good"><h2>Verdict: ok</h2><p>Every ply landed within the'
+                " cell's tolerances; no collision, breakaway or overrun.</p></section>")
+    reasons = "".join(f"<li><b>{esc(r.kind)}</b>{f' {esc(r.ply)}' if r.ply else ''}: {esc(r.detail)}</li>"
+                      for r in verdict.reasons)
+    return (f'<section id="verdict" class="verdict bad"><h2>Verdict: failed ({len(verdict.reasons)} reasons)</h2>'
+            f"<ul>{reasons}</ul></section>")
+
+
+def _stopped_at_parse(run: RunArtifacts, generated: str) -> str:
+    return PAGE.format(title=esc("layup review — plybook refused"), css=CSS, js=JS, part="plybook refused",
+                       plybook="—", run=esc(run.run), generated=esc(generated), nav="",
+                       body=_banner(run) + _sources(run))
+
+
 def render_page(run: RunArtifacts, generated: str) -> str:
     """The whole page as a string; ``generated`` is the time stamp shown in the header."""
     plies = run.plies
+    if plies is None:
+        return _stopped_at_parse(run, generated)
     plan = run.plan
     placed = placements(plan) if plan else []
     if placed:
@@ -82,6 +123,7 @@ def render_page(run: RunArtifacts, generated: str) -> str:
     robots = run.assignment.robots if run.assignment else []
 
     sections = [
+        _banner(run),
         _summary(run, placed),
         _schedule(run, rank, robots, placed),
         _comparison(run),
@@ -240,6 +282,22 @@ def _order(run: RunArtifacts, rank: dict, placed: list[Placement]) -> str:
     return "".join(out)
 
 
+def _faults(run: RunArtifacts) -> dict[str, str]:
+    """Each ply no gripper option takes, with its reason (from the assignment, or from where the run stopped)."""
+    faults = {p.name: p.infeasible_reason for p in run.assignment.plies if p.infeasible_reason} if run.assignment else {}
+    if run.stopped is not None:
+        faults.update(run.stopped.plies)
+    return faults
+
+
+def _fault_list(run: RunArtifacts) -> str:
+    faults = _faults(run)
+    if not faults:
+        return ""
+    rows = "".join(f"<li><b>{esc(name)}</b>: {esc(reason)}</li>" for name, reason in faults.items())
+    return f'<p class="facts">Drawn red and dashed: the plies no gripper option takes.</p><ul class="faults">{rows}</ul>'
+
+
 def _mold(run: RunArtifacts, rank: dict, caption: str, placed: list[Placement]) -> str:
     surface = run.plies.tool_surface
     what = (f"cylinder r = {fmt(surface.radius_mm, 4)} mm, {'concave' if surface.concave else 'convex'},"
@@ -256,7 +314,8 @@ def _mold(run: RunArtifacts, rank: dict, caption: str, placed: list[Placement]) 
     return ('<section id="mold"><h2>Mold map</h2>'
             f'<p class="facts">Every ply in the form on the tool surface ({esc(what)}), outlined in the colour of'
             f" {colour}; a label sits where a ply shows from above and the label fits. Hover for details.</p>"
-            f'<div class="figure">{mold_map_svg(run.plies, rank, rank_caption=caption)}</div>'
+            f'<div class="figure">{mold_map_svg(run.plies, rank, rank_caption=caption, faults=_faults(run))}</div>'
+            f"{_fault_list(run)}"
             f"<h3>Step by step ({'placement order' if placed else 'by layer, no plan yet'})</h3>"
             f'<div class="figure">{mold_steps_svg(run.plies, sequence, captions)}</div></section>')
 
@@ -346,6 +405,9 @@ h2 { font-size:18px; margin:4px 0 10px; }
 h3 { font-size:14px; margin:14px 0 6px; color:var(--muted); text-transform:uppercase; letter-spacing:.04em; }
 .sub { color:var(--muted); font-size:12px; }
 .facts { color:var(--muted); margin:0 0 8px; }
+.verdict { border-left:6px solid var(--good); background:#eef8f0; padding:8px 14px; margin:10px 0; }
+.verdict.bad { border-left-color:var(--bad); background:#fdecec; }
+.verdict h2 { margin:2px 0 6px; }
 .missing { background:#fff8e1; border-left:4px solid #f0b400; padding:6px 10px; margin:6px 0; }
 .good-note { color:var(--good); }
 .cards { display:grid; grid-template-columns:repeat(auto-fill, minmax(170px, 1fr)); gap:10px; }

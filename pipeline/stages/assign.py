@@ -65,7 +65,8 @@ def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressF
         result = assign(plies, loaded, progress=progress)
         if result.infeasible:
             listing = "; ".join(f"{p.name!r}: {p.infeasible_reason}" for p in result.infeasible)
-            raise Infeasible(f"{len(result.infeasible)} of {len(result.plies)} plies have no gripper option: {listing}", file=plies_path)
+            raise Infeasible(f"{len(result.infeasible)} of {len(result.plies)} plies have no gripper option: {listing}",
+                             file=plies_path, plies={p.name: p.infeasible_reason for p in result.infeasible})
         X_CP = result.mold.X_CP
         artifact = AssignmentArtifact(
             producer=Producer(stage="assign"),

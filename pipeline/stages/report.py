@@ -1,8 +1,9 @@
 """Stage 5, ``layup report RUN``: the review page (report.html) from every artifact present.
 
 Each artifact is read through its model with its recorded inputs checked (a
-stale one is refused, exit 2); only plies.json must exist. The page lists
-the files and hashes it was made from.
+stale one is refused, exit 2); only plies.json must exist, unless the run
+stopped (``stopped``: ``layup run`` writes the page of a run that ended early,
+with where and why). The page lists the files and hashes it was made from.
 """
 
 from __future__ import annotations
@@ -22,14 +23,14 @@ from pipeline.artifacts import (
     SimulationArtifact,
 )
 from pipeline.errors import BadInput
-from pipeline.report.page import RunArtifacts, Source, render_page
+from pipeline.report.page import RunArtifacts, Source, Stop, render_page
 from pipeline.runfiles import load_artifact, recorded_path, sha256_file, staged_outputs
 
 PAGE = "report.html"
 HASSE_SVG = "hasse.svg"
 
 
-def run(run_dir: Path) -> Path:
+def run(run_dir: Path, stopped: Optional[Stop] = None) -> Path:
     """Write ``run_dir/report.html`` atomically from every artifact present; return its path.
 
     Raises BadInput when plies.json is missing or an artifact breaks its model, StaleInput when an
@@ -41,11 +42,11 @@ def run(run_dir: Path) -> Path:
     # Staged: a refused input also removes an older report.html, so no page outlives its artifacts.
     with staged_outputs(run_dir, PAGE) as outputs:
         made = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-        outputs.write(PAGE, render_page(collect(run_dir), generated=made))
+        outputs.write(PAGE, render_page(collect(run_dir, stopped), generated=made))
     return run_dir / PAGE
 
 
-def collect(run_dir: Path) -> RunArtifacts:
+def collect(run_dir: Path, stopped: Optional[Stop] = None) -> RunArtifacts:
     """Every artifact present in ``run_dir``, loaded through its model with its inputs checked."""
     sources: list[Source] = []
 
@@ -59,7 +60,7 @@ def collect(run_dir: Path) -> RunArtifacts:
                               f"{artifact.producer.stage} {artifact.producer.version}"))
         return artifact
 
-    plies = load("plies.json", PliesArtifact, "layup parse PLYBOOK", required=True)
+    plies = load("plies.json", PliesArtifact, "layup parse PLYBOOK", required=stopped is None)
     dependencies = load("dependencies.json", DependenciesArtifact, "layup parse PLYBOOK")
     if (run_dir / HASSE_SVG).is_file():
         sources.append(Source(HASSE_SVG, sha256_file(run_dir / HASSE_SVG)))
@@ -86,4 +87,5 @@ def collect(run_dir: Path) -> RunArtifacts:
         simulation=simulation,
         video=video,
         sources=sources,
+        stopped=stopped,
     )

@@ -23,6 +23,7 @@ from pipeline.artifacts import (
     PliesArtifact,
     SimulationArtifact,
 )
+from pipeline.errors import LayupError
 from pipeline.progress import ProgressFn, progress_or_silent
 from pipeline.runfiles import inputs_current
 
@@ -96,10 +97,27 @@ def run(
             say(f"{step.name}: unchanged, skipped")
             continue
         say(f"{step.name}: running")
-        step.call()
+        try:
+            step.call()
+        except LayupError as error:
+            _report_stop(run_dir, step.name, error, say)
+            raise
     page = report.run(run_dir)
     say("report: written")
     return summarize(run_dir, page)
+
+
+def _report_stop(run_dir: Path, stage: str, error: LayupError, say: Callable[[str], None]) -> None:
+    """The review page of a run that stopped at ``stage``: what it has, and why it stopped. The
+    stage's own error is what the user gets; a page that cannot be written is only mentioned."""
+    from pipeline.report.page import Stop
+    from pipeline.stages import report
+
+    stop = Stop(stage, error.exit_code, error.line(), getattr(error, "plies", {}))
+    try:
+        say(f"report: {report.run(run_dir, stopped=stop)} (stopped at {stage})")
+    except LayupError as report_error:
+        say(f"report: not written ({report_error.line()})")
 
 
 def summarize(run_dir: Path, page: Path) -> list[str]:
