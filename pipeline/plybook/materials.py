@@ -30,8 +30,11 @@ Estimation rules (each coefficient's source next to it):
   the exponent is the one the library's two NCF entries imply (45 → 60 mm from 300 to 600 g/m²).
 - **Tear-away strain**: the library's value for the architecture (UD 2 %, NCF 3 %, woven 4 %:
   woven cloths shear before they tear).
-- **Air permeability**: UD estimated permeable (spread tows with gaps, like the library's
-  open UD: vacuum may not hold it), NCF and woven not (binder-stabilised, as the library's).
+- **Air permeability**: not permeable for every architecture: dry fabrics sold for preforming
+  are stitched or binder-stabilised (UD as UD-NCF or binder-fixed tape), which the library's
+  NCF, woven and glass entries record as vacuum-grippable. Only an open (spread-tow, gapped)
+  fabric is permeable, and only the file or a library can say so (``AIR_PERMEABLE``, as the
+  library's ``CF-UD-150-OPEN`` does).
 """
 
 from __future__ import annotations
@@ -73,7 +76,7 @@ class ArchitectureDefaults:
 
 
 DEFAULTS = {
-    "UD": ArchitectureDefaults(35.0, 0.150, 0.02, True, "CF-UD-150-OPEN"),
+    "UD": ArchitectureDefaults(35.0, 0.150, 0.02, False, "CF-UD-150-OPEN"),
     "NCF": ArchitectureDefaults(45.0, 0.300, 0.03, False, "CF-NCF-300"),
     "woven": ArchitectureDefaults(30.0, 0.200, 0.04, False, "CF-WOVEN-200-TW"),
 }
@@ -201,7 +204,8 @@ def resolve_material(name: str, stated: Optional[RawMaterial], entry: Optional[d
     if values.get("max_strain") is None:
         estimate("max_strain", defaults.max_strain, f"{arch_label}, as {defaults.entry}")
     if values.get("air_permeable") is None:
-        estimate("air_permeable", defaults.air_permeable, f"{arch_label}, as {defaults.entry}")
+        estimate("air_permeable", defaults.air_permeable,
+                 "stitched or binder-stabilised, as dry preforming fabrics are (say AIR_PERMEABLE=Yes if open)")
 
     estimated = [key for key in PROPERTIES if sources.get(key, "").startswith("estimate")]
     if estimated:

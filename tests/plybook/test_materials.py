@@ -66,7 +66,8 @@ def test_a_material_only_in_the_file_is_estimated_and_says_so(tmp_path):
     # the UD rule reproduces the library's open UD entry it is anchored on
     anchor = load_library(LIBRARY)["CF-UD-150-OPEN"]
     assert props["bending_rigidity_Nm"] == pytest.approx(anchor["bending_rigidity_Nm"], rel=2e-3)
-    assert props["max_strain"] == anchor["max_strain"] and props["air_permeable"] is True
+    assert props["max_strain"] == anchor["max_strain"]
+    assert props["air_permeable"] is False         # a dry UD is stitched or binder-fixed unless the file says open
     assert props["sources"]["bending_rigidity_Nm"].startswith("estimate: Peirce")
     assert len(warnings) == 1 and "estimated" in warnings[0] and "'Carbon UD'" in warnings[0]
     MaterialProps(**props)
