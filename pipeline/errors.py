@@ -8,6 +8,10 @@ that cannot go on; the CLI turns each into one line and an exit code.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pydantic import ValidationError
 
 
 class LayupError(Exception):
@@ -52,3 +56,10 @@ class MissingTool(LayupError):
     """Something the machine lacks: Java, a planner engine, ffmpeg (exit 4)."""
 
     exit_code = 4
+
+
+def validation_fault(error: "ValidationError") -> str:
+    """The first fault of a pydantic validation error as ``field a.b.c: message`` (a BadInput's fault)."""
+    first = error.errors()[0]
+    where = ".".join(str(part) for part in first["loc"]) or "(document)"
+    return f"field {where}: {first['msg']}"

@@ -12,7 +12,7 @@ from typing import Iterator, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from pipeline.errors import BadInput, StaleInput
+from pipeline.errors import BadInput, StaleInput, validation_fault
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -66,13 +66,6 @@ def inputs_current(inputs, run_dir: Path) -> bool:
         if not path.is_file() or sha256_file(path) != ref.sha256:
             return False
     return True
-
-
-def validation_fault(error: ValidationError) -> str:
-    """The first fault of a pydantic validation error as ``field a.b.c: message``."""
-    first = error.errors()[0]
-    where = ".".join(str(part) for part in first["loc"]) or "(document)"
-    return f"field {where}: {first['msg']}"
 
 
 def load_artifact(

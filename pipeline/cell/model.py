@@ -1,5 +1,11 @@
 """The cell file (YAML or JSON) and the gripper library, as pydantic models.
 
+Owns: the cell file's specs (``CellFile`` and its parts), the gripper library, the loaded
+:class:`Cell` (its lookups by name raise :class:`NotInCell`, naming what was missed) and
+:func:`load_cell` (``DEFAULT_CELL``: the bundled default, through ``pipeline.resources``).
+Hands on: the specs every other module of the package reads; the cell's ``sha256`` and
+``files()`` for the stages' input records.
+
 Frames: the cell frame C has x along the robots' linear axes (and the mold
 axis), y across, z up; lengths are mm, angles degrees. The pick table sits at
 low x, the mold at high x. Paths in a cell file are relative to the file.
@@ -10,6 +16,7 @@ model/data split): everything that varies lives apart.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Literal, Optional, Union
@@ -17,11 +24,15 @@ from typing import Literal, Optional, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from pipeline.errors import BadInput
-from pipeline.runfiles import sha256_file, validation_fault
+from pipeline.errors import BadInput, validation_fault
+from pipeline.resources import default_cell
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
+
+
+class NotInCell(BadInput):
+    """A robot or gripper name that the cell (or its gripper library) does not have (exit 2)."""
 
 
 class Spec(BaseModel):
@@ -64,8 +75,12 @@ class GripperLibrary(Spec):
             raise ValueError("gripper names are not unique")
         return self
 
-    def get(self, name: str) -> GripperSpec:
-        return next(g for g in self.grippers if g.name == name)
+    def get(self, name: str, *, file: Optional[Path] = None) -> GripperSpec:
+        """The gripper ``name``; NotInCell naming it (and the library's ``file``) when there is none."""
+        for gripper in self.grippers:
+            if gripper.name == name:
+                return gripper
+        raise NotInCell(f"no gripper {name!r} in the gripper library", file=file)
 
 
 class TableSpec(Spec):
@@ -170,16 +185,23 @@ class Cell:
 
     @property
     def sha256(self) -> str:
-        return sha256_file(self.path)
+        """Hex sha256 of the cell file's bytes (what an assignment records of its cell)."""
+        with open(self.path, "rb") as handle:
+            return hashlib.file_digest(handle, "sha256").hexdigest()
 
     def resolve(self, relative: str) -> Path:
         return (self.path.parent / relative).resolve()
 
     def robot(self, name: str) -> RobotSpec:
-        return next(r for r in self.spec.robots if r.name == name)
+        """The robot ``name``; NotInCell naming it and the cell file when the cell has none."""
+        for robot in self.spec.robots:
+            if robot.name == name:
+                return robot
+        raise NotInCell(f"no robot {name!r} in the cell", file=self.path)
 
     def gripper(self, name: str) -> GripperSpec:
-        return self.library.get(name)
+        """The gripper ``name`` of the library; NotInCell naming it and the library file when absent."""
+        return self.library.get(name, file=self.resolve(self.spec.gripper_library))
 
     def files(self) -> list[Path]:
         """Every file the cell is made of (for input hashes)."""
@@ -188,7 +210,8 @@ class Cell:
         return paths
 
 
-DEFAULT_CELL = Path(__file__).resolve().parents[2] / "cells" / "default.yaml"
+DEFAULT_CELL = default_cell()
+"""The bundled default cell file (``pipeline.resources.default_cell``)."""
 
 
 def _read_mapping(path: Path) -> dict:

@@ -98,10 +98,7 @@ class RobotKinematics:
     accept_rotation_deg = 0.1
 
     def __init__(self, cell: Cell, name: str, *, damping: float = 1e-2, max_iterations: int = 60):
-        try:
-            self.spec = cell.robot(name)
-        except StopIteration:
-            raise BadInput(f"no robot {name!r} in the cell", file=cell.path) from None
+        self.spec = cell.robot(name)
         self.name = name
         self.urdf_path = cell.resolve(self.spec.urdf)
         self.model = pin.buildModelFromUrdf(str(self.urdf_path))

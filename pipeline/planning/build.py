@@ -26,6 +26,7 @@ from pipeline.artifacts import (
     PliesArtifact,
     TcpAt,
 )
+from pipeline.cell.model import NotInCell
 from pipeline.errors import BadInput, Infeasible
 from pipeline.planning import kinematic
 from pipeline.planning.model import Instance, Job, JobOption, Schedule
@@ -86,12 +87,8 @@ def build_instance(
             for grip in option.grips:
                 try:
                     cell.robot(grip.robot), cell.gripper(grip.gripper)
-                except StopIteration:
-                    raise BadInput(
-                        f"option {option.id}: robot {grip.robot!r} or gripper {grip.gripper!r} is not in cell {cell.name!r}",
-                        file=assignment_file,
-                        ply=name,
-                    ) from None
+                except NotInCell as error:
+                    raise BadInput(f"option {option.id}: {error.line()}", file=assignment_file, ply=name) from None
             times, fault = timer.try_times(name, option)
             timed += 1
             if progress is not None:

@@ -1,9 +1,12 @@
-"""Cell files and the gripper library: the bundled ones load; a wrong field is refused by name."""
+"""Cell files and the gripper library: the bundled ones load; a wrong field, or a name the cell lacks, is refused by name."""
+
+import hashlib
 
 import pytest
 import yaml
 
-from pipeline.cell.model import DEFAULT_CELL, load_cell
+from pipeline import resources
+from pipeline.cell.model import DEFAULT_CELL, NotInCell, load_cell
 from pipeline.errors import BadInput
 
 CELLS = DEFAULT_CELL.parent
@@ -67,3 +70,20 @@ def test_a_wrong_gripper_library_field_names_the_library(tmp_path):
     path.write_text(yaml.safe_dump(text))
     with pytest.raises(BadInput, match=r"lib\.yaml: field grippers\.0\.width_mm"):
         load_cell(path)
+
+
+def test_a_lookup_of_a_missing_robot_or_gripper_names_it_and_the_file():
+    cell = load_cell()
+    with pytest.raises(NotInCell, match=r"no robot 'rob9' in the cell") as error:
+        cell.robot("rob9")
+    assert error.value.file == str(cell.path) and error.value.exit_code == 2
+    with pytest.raises(NotInCell, match=r"grippers\.yaml: no gripper 'SV-9000' in the gripper library"):
+        cell.gripper("SV-9000")
+    with pytest.raises(NotInCell, match=r"no gripper 'SV-9000'"):
+        cell.library.get("SV-9000")
+    assert cell.robot("rob2").name == "rob2" and cell.gripper("SV-1800").name == "SV-1800"
+
+
+def test_the_default_cell_is_the_bundled_file():
+    assert DEFAULT_CELL == resources.default_cell()
+    assert load_cell().sha256 == hashlib.sha256(DEFAULT_CELL.read_bytes()).hexdigest()

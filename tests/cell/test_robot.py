@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pipeline.cell.model import load_cell
+from pipeline.cell.model import NotInCell, load_cell
 from pipeline.cell.robot import RobotKinematics, backed_off, pose_matrix
 
 
@@ -81,3 +81,9 @@ def test_out_of_reach_pose_is_reported_not_raised(kin):
     assert err.position_mm > 100
     limits = kin.limits()
     assert ((q >= limits.lower) & (q <= limits.upper)).all()
+
+
+def test_a_robot_the_cell_lacks_is_named():
+    cell = load_cell()
+    with pytest.raises(NotInCell, match=r"no robot 'rob9' in the cell"):
+        RobotKinematics(cell, "rob9")
