@@ -27,7 +27,8 @@ sys.path.insert(0, str(ROOT))
 
 from pipeline.cell import robot as robot_module  # noqa: E402
 from pipeline.cell.model import load_cell  # noqa: E402
-from pipeline.cell.robot import RobotKinematics, pose_matrix  # noqa: E402
+from pipeline.cell.robot import RobotKinematics  # noqa: E402
+from pipeline.geometry.pose import pose  # noqa: E402
 from pipeline.stages import assign, parse  # noqa: E402
 
 SAMPLES = [("fuselage_section.xml", "default.yaml"), ("fuselage_section.xml", "three_robot.yaml"), ("v5r18_plate.xml", "default.yaml")]
@@ -105,7 +106,7 @@ def random_poses(rng: np.random.Generator, n: int) -> list[np.ndarray]:
         Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         a = np.pi + tilt
         Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-        poses.append(pose_matrix(p, Rz @ Rx))
+        poses.append(pose(p, Rz @ Rx))
     return poses
 
 

@@ -25,8 +25,7 @@ from __future__ import annotations
 
 from pipeline.artifacts import MaterialProps
 from pipeline.cell.model import AssignSpec, GripperSpec
-
-G = 9.81  # m/s²
+from pipeline.units import GRAVITY_M_S2
 
 
 def describe(gripper: GripperSpec) -> str:
@@ -48,7 +47,7 @@ def material_fault(gripper: GripperSpec, material: MaterialProps) -> str | None:
 
 def bending_length_mm(material: MaterialProps) -> float:
     """Peirce's bending length c (mm) of the fabric: c = (G / (m_A g))^(1/3)."""
-    return 1000.0 * (material.bending_rigidity_Nm / (material.areal_weight_kg_m2 * G)) ** (1.0 / 3.0)
+    return 1000.0 * (material.bending_rigidity_Nm / (material.areal_weight_kg_m2 * GRAVITY_M_S2)) ** (1.0 / 3.0)
 
 
 def allowed_overhang_mm(material: MaterialProps, rules: AssignSpec) -> float:
@@ -83,7 +82,7 @@ def weight_fault(grippers: list[GripperSpec], mass_kg: float, rules: AssignSpec)
     names = " + ".join(g.name for g in grippers)
     if mass_kg > capacity:
         return f"too heavy: {mass_kg:.1f} kg, more than the {capacity:.0f} kg load capacity of {names}"
-    share_N = mass_kg * G / len(grippers)
+    share_N = mass_kg * GRAVITY_M_S2 / len(grippers)
     for g in grippers:
         if rules.holding_safety * share_N > g.holding_force_N:
             return (

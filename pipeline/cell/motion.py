@@ -5,9 +5,15 @@ Shared by the simulation (``pipeline.physics.simulator`` plays these motions) an
 gives is exactly the time the simulated robots take. No pybullet here: the IK and the joint limits
 come from ``pipeline.cell.robot.RobotKinematics`` (pinocchio), the timing from toppra.
 
+Owns: Cartesian interpolation and IK paths (`interpolate_poses`, `solve_path`), toppra timing
+(`time_parameterise` → `JointTrajectory`), the actions' motions (`ActionMotions` → a `Motion`
+of `Segment` legs), the mold where an assignment put it (`assigned_mold`) and `MotionError`. Hands on:
+the motions, as data, to the planner's timer and the simulation.
+
 Conventions: poses are 4×4 homogeneous matrices in the cell frame C with positions in METRES
-(``X_CT``: the TCP T of a robot in C). A robot's configuration ``q`` is ``[axis (m), 6 joints (rad)]``;
-a team's stacked configuration is the robots' ``q`` concatenated in the order of ``robots``.
+(``X_CT``: the TCP T of a robot in C; built with `pipeline.geometry.pose`). A robot's configuration
+``q`` is ``[axis (m), 6 joints (rad)]``; a team's stacked configuration is the robots' ``q``
+concatenated in the order of ``robots``.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from pipeline.cell.model import Cell
 from pipeline.cell.mold import Mold, place_mold
 from pipeline.cell.robot import RobotKinematics
 from pipeline.cell.spacing import team_spacing_limits
+from pipeline.errors import Infeasible
+from pipeline.geometry.pose import apply, pose, pose_m_from_mm, translated
 
 IkFn = Callable[[np.ndarray, np.ndarray], tuple]
 """``ik(X_CT (4, 4) m, q0 (n,)) -> (q (n,), ok, error)`` (as `RobotKinematics.ik`)."""
@@ -39,26 +47,12 @@ MOLD_MESH_EDGE_MM = 60.0
 """Edge length of the mold's solid mesh: the simulation's mold body, whose top the carry clears."""
 
 
-class MotionError(Exception):
-    """A path the robot cannot follow (IK fails on a waypoint, toppra finds no parameterisation)."""
+class MotionError(Infeasible):
+    """A path the robot cannot follow (IK fails on a waypoint, toppra finds no parameterisation):
+    exit 3 when it reaches the CLI."""
 
 
 # --------------------------------------------------------------------------- poses
-
-
-def pose(position_m: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """4×4 ``X`` from a position (3,) in metres and a rotation (3, 3)."""
-    X = np.eye(4)
-    X[:3, :3] = rotation
-    X[:3, 3] = position_m
-    return X
-
-
-def offset(X: np.ndarray, direction: np.ndarray, distance_m: float) -> np.ndarray:
-    """``X`` translated by ``distance_m`` along the unit ``direction`` (3,), cell frame."""
-    out = X.copy()
-    out[:3, 3] = X[:3, 3] + distance_m * np.asarray(direction, float)
-    return out
 
 
 def pose_count(X_a: np.ndarray, X_b: np.ndarray, step_m: float = 0.1, step_rad: float = 0.15) -> int:
@@ -85,10 +79,10 @@ def solve_path(ik: IkFn, poses: Sequence[np.ndarray], q0: np.ndarray) -> np.ndar
     """Joint waypoints (k, n) along ``poses``, each IK warm-started from the previous solution."""
     q = np.asarray(q0, float)
     out = []
-    for X in poses:
-        q, ok, err = ik(X, q)
+    for X_CT in poses:
+        q, ok, err = ik(X_CT, q)
         if not ok:
-            raise MotionError(f"no IK solution at TCP {np.round(X[:3, 3] * 1000, 1).tolist()} mm (residual {err})")
+            raise MotionError(f"no IK solution at TCP {np.round(X_CT[:3, 3] * 1000, 1).tolist()} mm (residual {err})")
         out.append(np.asarray(q, float))
     return np.stack(out)
 
@@ -215,7 +209,7 @@ class Motion:
 def grip_pose(grip: Grip, which: str) -> np.ndarray:
     """X_CT (4×4, m) of a grip's ``pick`` or ``drop`` TCP (the artifacts' mm → m)."""
     tcp = grip.pick_tcp if which == "pick" else grip.drop_tcp
-    return pose(np.asarray(tcp.position, float) / 1000.0, np.asarray(tcp.rotation, float))
+    return pose_m_from_mm(tcp.position, tcp.rotation)
 
 
 def assigned_mold(assignment: AssignmentArtifact, plies: PliesArtifact, cell: Cell) -> Mold:
@@ -246,8 +240,8 @@ def parked(kin: RobotKinematics, axis_m: float) -> np.ndarray:
     for a1 in np.linspace(-np.pi, np.pi, 24, endpoint=False):
         q = home.copy()
         q[1] = np.clip(a1, lim.lower[1], lim.upper[1])
-        p_R = kin.X_RC @ kin.fk(q)[:, 3]
-        cost = abs(p_R[1]) + 0.05 * abs(q[1] - home[1])
+        p_RT = apply(kin.X_RC, kin.fk(q)[:3, 3])
+        cost = abs(p_RT[1]) + 0.05 * abs(q[1] - home[1])
         if cost < best_cost:
             best, best_cost = q, cost
     return best
@@ -297,21 +291,21 @@ def carry_spacing_mm(grips, grippers, nodes_2d_mm: np.ndarray, material) -> Opti
     return 0.5 * (lo + hi) * span
 
 
-def at_spacing(X: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[str, np.ndarray]:
-    """Two TCP poses ``X`` (4×4, m) moved along the line between them, each by half the
+def at_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[str, np.ndarray]:
+    """Two TCP poses ``X_CT`` (4×4, m) moved along the line between them, each by half the
     difference, so that they are ``spacing_m`` apart (rotations kept; poses at different heights,
     as above a curved form, keep their height difference in proportion); unchanged for
     ``spacing_m`` None or a single robot."""
-    if spacing_m is None or len(X) != 2:
-        return dict(X)
-    (ra, Xa), (rb, Xb) = X.items()
-    d = Xb[:3, 3] - Xa[:3, 3]
+    if spacing_m is None or len(X_CT) != 2:
+        return dict(X_CT)
+    (ra, X_CT_a), (rb, X_CT_b) = X_CT.items()
+    d = X_CT_b[:3, 3] - X_CT_a[:3, 3]
     distance = float(np.linalg.norm(d))
     if distance < 1e-9:
-        return dict(X)
+        return dict(X_CT)
     u = d / distance
     shift = 0.5 * (distance - spacing_m)
-    return {ra: offset(Xa, u, shift), rb: offset(Xb, -u, shift)}
+    return {ra: translated(X_CT_a, u, shift), rb: translated(X_CT_b, -u, shift)}
 
 
 def _resample(path: np.ndarray, count: int) -> np.ndarray:
@@ -355,8 +349,8 @@ class ActionMotions:
         table_x_m = cell.spec.table.spot[0] / 1000.0
         self.home = {}
         for name, kin in kinematics.items():
-            p_R = kin.X_RC @ np.array([table_x_m, 0.0, 0.0, 1.0])
-            self.home[name] = parked(kin, p_R[0])
+            p_RQ = apply(kin.X_RC, [table_x_m, 0.0, 0.0])  # Q: the table's x on the cell's x axis
+            self.home[name] = parked(kin, p_RQ[0])
         self.limits = {name: kin.limits() for name, kin in kinematics.items()}
 
     # ------------------------------------------------------------------ pieces
@@ -390,30 +384,30 @@ class ActionMotions:
             count = max(pose_count(poses[r][k], poses[r][k + 1]) for r in robots)
             for r in robots:
                 dense[r] += interpolate_poses(poses[r][k], poses[r][k + 1], count)[1:]
-        return {r: solve_path(lambda X, q, r=r: self.kin[r].ik(X, q), dense[r], q0[r]) for r in robots}
+        return {r: solve_path(lambda X_CT, q, r=r: self.kin[r].ik(X_CT, q), dense[r], q0[r]) for r in robots}
 
-    def _backed_off(self, X: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Approach poses ``approach_mm`` back from the TCPs ``X``: along each TCP's −z for one robot;
+    def _backed_off(self, X_CT: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Approach poses ``approach_mm`` back from the TCPs ``X_CT``: along each TCP's −z for one robot;
         for a team along their mean −z, so the grippers keep their spacing (on a curved form their
         own normals converge, and backing off along them would slacken the ply)."""
-        back = -np.mean([X_r[:3, 2] for X_r in X.values()], axis=0)
+        back = -np.mean([X_CT_r[:3, 2] for X_CT_r in X_CT.values()], axis=0)
         back /= np.linalg.norm(back)
-        return {r: offset(X_r, back, self.approach_m) for r, X_r in X.items()}
+        return {r: translated(X_CT_r, back, self.approach_m) for r, X_CT_r in X_CT.items()}
 
-    def _retracted(self, robot: str, X: np.ndarray) -> np.ndarray:
-        """``X`` moved sideways towards the robot's own rail by up to `RETRACT_M` (keeping
+    def _retracted(self, robot: str, X_CT: np.ndarray) -> np.ndarray:
+        """``X_CT`` moved sideways towards the robot's own rail by up to `RETRACT_M` (keeping
         `RETRACT_KEEP_M` from the rail line), where its gripper bar can turn without sweeping
         over the table's middle or the mold where the other robots work."""
         kin = self.kin[robot]
-        p_R = kin.X_RC @ np.append(X[:3, 3], 1.0)
-        lateral = -p_R[1]  # towards the rail line (its y = 0 in the rail frame)
+        p_RT = apply(kin.X_RC, X_CT[:3, 3])
+        lateral = -p_RT[1]  # towards the rail line (its y = 0 in the rail frame)
         shift = np.sign(lateral) * min(RETRACT_M, max(0.0, abs(lateral) - RETRACT_KEEP_M))
-        return offset(X, kin.X_CR[:3, 1], shift)
+        return translated(X_CT, kin.X_CR[:3, 1], shift)
 
-    def _ik(self, robot: str, X: np.ndarray, q0) -> np.ndarray:
-        q, ok, err = self.kin[robot].ik(X, q0)
+    def _ik(self, robot: str, X_CT: np.ndarray, q0) -> np.ndarray:
+        q, ok, err = self.kin[robot].ik(X_CT, q0)
         if not ok:
-            raise MotionError(f"{robot}: TCP {np.round(X[:3, 3] * 1000).tolist()} mm out of reach "
+            raise MotionError(f"{robot}: TCP {np.round(X_CT[:3, 3] * 1000).tolist()} mm out of reach "
                               f"({err.position_mm:.1f} mm, {err.rotation_deg:.1f}°)")
         return q
 
@@ -433,30 +427,30 @@ class ActionMotions:
                                    nodes_2d_mm, material)
         return None if spacing is None else spacing / 1000.0
 
-    def travel_z_m(self, robots, grips: dict[str, Grip], X_drop: dict[str, np.ndarray],
+    def travel_z_m(self, robots, grips: dict[str, Grip], X_CT_drop: dict[str, np.ndarray],
                    nodes_2d_mm: np.ndarray) -> float:
         """The carry height (m, TCP z) of ``robots`` holding a ply (flat mesh nodes (n, 2) mm) with
-        ``grips`` towards the drop TCPs ``X_drop``: the ply's lowest possible point (`hang_m`)
+        ``grips`` towards the drop TCPs ``X_CT_drop``: the ply's lowest possible point (`hang_m`)
         `TRAVEL_CLEARANCE_M` above the mold and the table, and no lower than the drop approach poses
         or the lifted poses above the table."""
         robots = list(robots)
-        pre = self._backed_off(X_drop)
+        pre = self._backed_off(X_CT_drop)
         lifted = self._backed_off({r: grip_pose(grips[r], "pick") for r in robots})
         hang = hang_m(np.asarray(nodes_2d_mm, float), [grips[r] for r in robots],
                       [self.cell.gripper(grips[r].gripper).length_mm for r in robots])
         return max([pre[r][2, 3] for r in robots] + [lifted[r][2, 3] for r in robots]
                    + [self.obstacle_top_m + hang + TRAVEL_CLEARANCE_M])
 
-    def pick(self, robots, grips: dict[str, Grip], X: dict[str, np.ndarray], q_now: dict[str, np.ndarray],
+    def pick(self, robots, grips: dict[str, Grip], X_CT: dict[str, np.ndarray], q_now: dict[str, np.ndarray],
              carry_spacing_m: Optional[float], travel_z_m: float) -> Motion:
-        """Take a ply from the table: ``grips`` and pick TCP poses ``X`` (4×4, m) per robot, from ``q_now``.
+        """Take a ply from the table: ``grips`` and pick TCP poses ``X_CT`` (4×4, m) per robot, from ``q_now``.
         Its segments: to pick, [approach], descend, grip (the ``pick_seconds`` dwell: the grasp), lift
         (a team: to ``carry_spacing_m`` apart, see `at_spacing`; None for one robot), rise:
         straight up to the carry height ``travel_z_m`` (`travel_z_m`), so that the table is left
         clear before the next pick may begin there (no rise where the lift already reaches it)."""
         robots = list(robots)
         segments = []
-        above = self._backed_off(X)
+        above = self._backed_off(X_CT)
         q_above = {r: self._ik(r, above[r], grips[r].pick_joints or q_now[r]) for r in robots}
         try:  # swing in beside the table, then straight in over the ply (the reverse of `ret`)
             side = {r: self._retracted(r, above[r]) for r in robots}
@@ -468,7 +462,7 @@ class ActionMotions:
             q_above = {r: inward[r][-1] for r in robots}
         except MotionError:
             segments.append(self._timed("to pick", robots, {r: np.stack([q_now[r], q_above[r]]) for r in robots}))
-        down = self._cartesian({r: [above[r], X[r]] for r in robots}, q_above)
+        down = self._cartesian({r: [above[r], X_CT[r]] for r in robots}, q_above)
         descend = self._timed("descend", robots, down)
         segments.append(descend)
         dwell = max(self.cell.gripper(grips[r].gripper).pick_seconds for r in robots)
@@ -476,7 +470,7 @@ class ActionMotions:
         hold = JointTrajectory.hold(np.concatenate([q_grip[r] for r in robots]), dwell)
         segments.append(Segment("grip", hold, descend.columns))
         lifted = at_spacing({r: above[r] for r in robots}, carry_spacing_m)
-        up = self._cartesian({r: [X[r], lifted[r]] for r in robots}, q_grip)
+        up = self._cartesian({r: [X_CT[r], lifted[r]] for r in robots}, q_grip)
         segments.append(self._timed("lift", robots, up))
         q_end = {r: up[r][-1] for r in robots}
         if travel_z_m > max(lifted[r][2, 3] for r in robots) + 1e-6:
@@ -488,9 +482,9 @@ class ActionMotions:
             q_end = {r: rise[r][-1] for r in robots}
         return self._ends(segments, robots, q_end)
 
-    def place(self, robots, grips: dict[str, Grip], X: dict[str, np.ndarray], nodes_2d_mm: np.ndarray,
+    def place(self, robots, grips: dict[str, Grip], X_CT: dict[str, np.ndarray], nodes_2d_mm: np.ndarray,
               q_now: dict[str, np.ndarray], carry_spacing_m: Optional[float] = None) -> Motion:
-        """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X``
+        """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X_CT``
         (4×4, m) per robot, from ``q_now`` (where the pick ended). Its segments: carry (a team at
         ``carry_spacing_m``, to its drop approach poses at that spacing), drop (the straight descent,
         a team's grippers going to the drop poses' spacing on it), press (the ``place_seconds``
@@ -498,8 +492,8 @@ class ActionMotions:
         robots = list(robots)
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
-        pre = self._backed_off(X)
-        travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X, nodes_2d_mm)])
+        pre = self._backed_off(X_CT)
+        travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
         high_a, high_b = {}, {}
         for r in robots:
             high_a[r] = start[r].copy()
@@ -514,14 +508,14 @@ class ActionMotions:
         except MotionError:  # the straight carry leaves the workspace: a joint move between its ends
             carry = {r: np.stack([q_now[r], self._ik(r, arrive[r], grips[r].drop_joints or q_now[r])]) for r in robots}
         segments.append(self._timed("carry", robots, carry))
-        down = self._cartesian({r: [arrive[r], X[r]] for r in robots}, {r: carry[r][-1] for r in robots})
+        down = self._cartesian({r: [arrive[r], X_CT[r]] for r in robots}, {r: carry[r][-1] for r in robots})
         drop = self._timed("drop", robots, down)
         segments.append(drop)
         dwell = max(self.cell.gripper(grips[r].gripper).place_seconds for r in robots)
         q_drop = {r: down[r][-1] for r in robots}
         hold = JointTrajectory.hold(np.concatenate([q_drop[r] for r in robots]), dwell)
         segments.append(Segment("press", hold, drop.columns))
-        back = self._cartesian({r: [X[r], pre[r]] for r in robots}, q_drop)
+        back = self._cartesian({r: [X_CT[r], pre[r]] for r in robots}, q_drop)
         segments.append(self._timed("retreat", robots, back))
         return self._ends(segments, robots, {r: back[r][-1] for r in robots})
 
@@ -550,9 +544,9 @@ class ActionMotions:
         robots = list(robots)
         q = {r: self.home[r].copy() for r in robots}
         spacing = self.carry_spacing_m(robots, grips, nodes_2d_mm, material)
-        X_drop = {r: grip_pose(grips[r], "drop") for r in robots}
+        X_CT_drop = {r: grip_pose(grips[r], "drop") for r in robots}
         pick = self.pick(robots, grips, {r: grip_pose(grips[r], "pick") for r in robots}, q, spacing,
-                         self.travel_z_m(robots, grips, X_drop, nodes_2d_mm))
-        place = self.place(robots, grips, X_drop, nodes_2d_mm, pick.q_end, spacing)
+                         self.travel_z_m(robots, grips, X_CT_drop, nodes_2d_mm))
+        place = self.place(robots, grips, X_CT_drop, nodes_2d_mm, pick.q_end, spacing)
         back = self.ret(robots, place.q_end)
         return pick, place, back

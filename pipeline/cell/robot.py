@@ -26,6 +26,7 @@ from lxml import etree
 
 from pipeline.cell.model import Cell, PoseSpec
 from pipeline.errors import BadInput
+from pipeline.geometry.pose import backed_off, pose_m_from_mm, rpy_matrix
 
 
 class JointLimits(NamedTuple):
@@ -50,25 +51,9 @@ class IkResult(NamedTuple):
     err: PoseError
 
 
-def pose_matrix(position_m, rotation) -> np.ndarray:
-    """4×4 pose from a position (3,) and a rotation matrix (3, 3)."""
-    X = np.eye(4)
-    X[:3, :3] = rotation
-    X[:3, 3] = position_m
-    return X
-
-
 def spec_pose_m(spec: PoseSpec) -> np.ndarray:
     """A cell file's pose (mm, roll-pitch-yaw degrees) as a 4×4 matrix in metres."""
-    roll, pitch, yaw = np.radians(spec.rpy_deg)
-    return pose_matrix(np.asarray(spec.position) / 1000.0, pin.rpy.rpyToMatrix(roll, pitch, yaw))
-
-
-def backed_off(X_CT: np.ndarray, distance_m: float) -> np.ndarray:
-    """The pose ``distance_m`` back from ``X_CT`` along its own −z (out of the material)."""
-    X = X_CT.copy()
-    X[:3, 3] -= distance_m * X_CT[:3, 2]
-    return X
+    return pose_m_from_mm(spec.position, rpy_matrix(spec.rpy_deg))
 
 
 def _urdf_accelerations(path) -> dict[str, float]:

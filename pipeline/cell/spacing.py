@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from pipeline.units import GRAVITY_M_S2
+
 __all__ = ["catenary_sag", "team_catenary", "team_spacing_limits", "recommended_team_inset"]
 
 
@@ -80,7 +82,7 @@ def team_catenary(span_mm: float, material, width_mm: float, spacing_mm: float,
     D = float(span_mm) / 1000.0
     e = float(grip_inset_mm) / 1000.0
     L0, s = D - 2.0 * e, float(spacing_mm) / 1000.0
-    q = material.areal_weight_kg_m2 * 9.81
+    q = material.areal_weight_kg_m2 * GRAVITY_M_S2
     width = float(width_mm) / 1000.0
     held = min(width, float(bar_length_mm) / 1000.0) if bar_length_mm else width
     z = _catenary_z(s, L0)

@@ -19,6 +19,7 @@ from pipeline.cell.motion import (
 )
 from pipeline.cell.robot import RobotKinematics
 from pipeline.cell.spacing import team_spacing_limits
+from pipeline.errors import Infeasible
 
 
 def test_time_parameterisation_respects_velocity_and_acceleration_limits():
@@ -167,8 +168,11 @@ def test_the_same_inputs_give_the_same_motion(moves):
 
 def test_an_unreachable_drop_is_a_motion_error(moves):
     grip = _grip("rob1", [1600.0, -200.0, 851.0], [5200.0, 6000.0, 1001.0])
-    with pytest.raises(MotionError):
+    with pytest.raises(MotionError) as error:
         moves.cycle(["rob1"], {"rob1": grip}, np.zeros((1, 2)))
+    # one error hierarchy: a motion the robots cannot make is infeasible (exit 3), its line names the TCP
+    assert isinstance(error.value, Infeasible) and error.value.exit_code == 3
+    assert "TCP" in error.value.line() and "mm" in error.value.line()
 
 
 def test_a_team_carries_its_ply_inside_the_admissible_spacing_band(moves):

@@ -4,8 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pipeline.cell.model import NotInCell, load_cell
-from pipeline.cell.robot import RobotKinematics, backed_off, pose_matrix
+from pipeline.cell.model import NotInCell, PoseSpec, load_cell
+from pipeline.cell.robot import RobotKinematics, spec_pose_m
+from pipeline.geometry.pose import backed_off, pose
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +20,7 @@ def down_pose(p_C, yaw=0.0, tilt=0.0):
     Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     a = np.pi + tilt
     Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-    return pose_matrix(p_C, Rz @ Rx)
+    return pose(p_C, Rz @ Rx)
 
 
 def test_urdf_loads_in_pinocchio_with_axis_first():
@@ -87,3 +88,9 @@ def test_a_robot_the_cell_lacks_is_named():
     cell = load_cell()
     with pytest.raises(NotInCell, match=r"no robot 'rob9' in the cell"):
         RobotKinematics(cell, "rob9")
+
+
+def test_a_cell_files_base_pose_is_in_metres_with_its_roll_pitch_yaw():
+    X_CR = spec_pose_m(PoseSpec(position=(1000.0, -1800.0, 4600.0), rpy_deg=(180.0, 0.0, 90.0)))
+    assert np.allclose(X_CR[:3, 3], [1.0, -1.8, 4.6])
+    assert np.allclose(X_CR[:3, :3], pin.rpy.rpyToMatrix(np.pi, 0.0, np.pi / 2), atol=1e-12)
