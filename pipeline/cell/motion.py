@@ -213,15 +213,11 @@ def grip_pose(grip: Grip, which: str) -> np.ndarray:
 
 
 def assigned_mold(assignment: AssignmentArtifact, plies: PliesArtifact, cell: Cell) -> Mold:
-    """The mold where the assignment put it (its ``mold`` at its ``part_pose``); an assignment
-    without one: placed afresh from the plies by the cell's rule."""
+    """The mold where the assignment put it (its ``mold`` at its ``part_pose``, `Mold.from_info`);
+    an assignment without one: placed afresh from the plies by the cell's rule."""
     if assignment.mold is None:
         return place_mold(plies, cell.spec.mold)
-    X_CP = np.eye(4)
-    if assignment.part_pose is not None:
-        X_CP[:3, :3] = assignment.part_pose.rotation
-        X_CP[:3, 3] = assignment.part_pose.position
-    return Mold.from_info(assignment.mold, X_CP)
+    return Mold.from_info(assignment.mold, assignment.part_pose)
 
 
 def obstacle_top_m(cell: Cell, mold: Mold) -> float:

@@ -27,6 +27,7 @@ from pipeline.artifacts import (
     TcpAt,
 )
 from pipeline.cell.model import NotInCell
+from pipeline.cell.mold import part_pose_mm
 from pipeline.errors import BadInput, Infeasible
 from pipeline.planning import kinematic
 from pipeline.planning.model import Instance, Job, JobOption, Schedule
@@ -130,11 +131,7 @@ def form_vertices(contour_3d: np.ndarray, X_CP: np.ndarray) -> np.ndarray:
 
 def plan_actions(schedule: Schedule, assignment: AssignmentArtifact, plies: PliesArtifact) -> list[Action]:
     """The schedule as plan.json actions in start order, with the geometry the simulation needs."""
-    X_CP = None
-    if assignment.part_pose is not None:
-        X_CP = np.eye(4)
-        X_CP[:3, :3] = np.asarray(assignment.part_pose.rotation)
-        X_CP[:3, 3] = assignment.part_pose.position
+    X_CP = None if assignment.part_pose is None else part_pose_mm(assignment.part_pose)
     ply_by_name = {p.name: p for p in plies.plies}
     out = []
     for k, step in enumerate(schedule.sorted()):

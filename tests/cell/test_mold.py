@@ -1,11 +1,14 @@
-"""Mold placement: X_CP of the auto rule, the mold description, its solid."""
+"""Mold placement: X_CP of the auto rule, the mold description (a Surface in the cell), its solid."""
 
 import numpy as np
 import pytest
 import trimesh
 
+from pipeline.artifacts import MoldInfo, Pose
 from pipeline.cell.model import MoldSpec, PoseSpec
-from pipeline.cell.mold import place_mold
+from pipeline.cell.mold import Mold, part_pose_mm, place_mold
+from pipeline.geometry.pose import apply, rpy_matrix
+from pipeline.geometry.surface import Surface
 from factories.cells import RADIUS, make_plies, rectangle
 
 SPEC = MoldSpec(center=(5200.0, 0.0, 1000.0), margin_mm=300.0, thickness_mm=40.0)
@@ -66,12 +69,69 @@ def test_explicit_placement_is_used_as_given():
     assert np.allclose(mold.X_CP[:3, :3] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)
 
 
-def test_info_round_trips_through_the_artifact_model():
-    from pipeline.artifacts import MoldInfo
-    from pipeline.cell.mold import Mold
+def part_pose(mold):
+    return Pose(position=mold.X_CP[:3, 3].tolist(), rotation=mold.X_CP[:3, :3].tolist())
 
-    plies = make_plies([rectangle(1200, 2000)])
+
+@pytest.mark.parametrize("tool", ["cylinder", "plane"])
+def test_info_round_trips_through_the_artifact_model(tool):
+    plies = make_plies([rectangle(1200, 2000)], tool=tool)
     mold = place_mold(plies, SPEC)
-    again = Mold.from_info(MoldInfo(**mold.info()), mold.X_CP)
+    again = Mold.from_info(MoldInfo(**mold.info()), part_pose(mold))
     st = np.array([[0.0, 1000.0], [300.0, 500.0]])
     assert np.allclose(again.surface_points(st), mold.surface_points(st))
+    assert np.allclose(again.X_CP, mold.X_CP)
+    assert again.info() == mold.info()
+    assert (again.s_range, again.t_range, again.thickness_mm) == (mold.s_range, mold.t_range, mold.thickness_mm)
+
+
+def test_a_mold_info_without_a_part_pose_puts_the_part_at_the_cell_origin():
+    mold = place_mold(make_plies([rectangle(600, 900)]), SPEC)
+    again = Mold.from_info(MoldInfo(**mold.info()), None)
+    assert np.array_equal(again.X_CP, np.eye(4))
+    assert np.allclose(again.point_C, mold.point_C)  # the surface is stored in the cell frame
+
+
+def test_part_pose_mm_is_the_recorded_pose():
+    rotation = rpy_matrix([0.0, 0.0, 90.0])
+    X_CP = part_pose_mm(Pose(position=[4000.0, 100.0, 3100.0], rotation=rotation.tolist()))
+    assert np.allclose(X_CP[:3, :3], rotation) and np.allclose(X_CP[:3, 3], [4000.0, 100.0, 3100.0])
+    assert np.array_equal(X_CP[3], [0.0, 0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("tool", ["cylinder", "plane"])
+def test_the_mold_surface_is_the_tool_surface_moved_into_the_cell(tool):
+    plies = make_plies([rectangle(1400, 2000)], tool=tool)
+    mold = place_mold(plies, SPEC)
+    surface_P = Surface.from_tool(plies.tool_surface)
+    s0, s1 = mold.s_range
+    t0, t1 = mold.t_range
+    st = np.column_stack([np.linspace(s0, s1, 7), np.linspace(t1, t0, 7)])
+    # the same developable coordinates give the same material point, in the cell and in the part
+    points_C = mold.surface_points(st)
+    assert np.allclose(points_C, apply(mold.X_CP, surface_P.points(st)), atol=1e-9)
+    assert np.allclose(mold.surface_C.st(points_C), st, atol=1e-9)
+    # normals: unit, toward the plies, those of the part's surface turned by R_CP
+    normals_C = mold.normals(points_C)
+    assert np.allclose(np.linalg.norm(normals_C, axis=1), 1.0)
+    assert np.allclose(normals_C, surface_P.normals_at(st) @ mold.X_CP[:3, :3].T, atol=1e-12)
+    assert np.allclose(mold.surface_C.heights(points_C + 5.0 * normals_C), 5.0)
+    # every ply node lies on the surface (height 0)
+    assert np.allclose(mold.surface_C.heights(cell_nodes(plies, mold)), 0.0, atol=1e-6)
+    # the artifact's names read the surface's fields
+    assert mold.kind == mold.surface_C.kind == tool
+    assert np.array_equal(mold.point_C, mold.surface_C.origin) and np.array_equal(mold.first_C, mold.surface_C.first)
+    if tool == "cylinder":
+        assert mold.normal_C is None and mold.radius_mm == RADIUS and mold.concave is True
+        assert np.array_equal(mold.axis_C, mold.surface_C.second)
+    else:
+        assert mold.axis_C is None and mold.radius_mm is None
+        assert np.allclose(mold.normal_C, normals_C[0])
+
+
+def test_the_solid_reaches_the_thickness_behind_the_surface():
+    mold = place_mold(make_plies([rectangle(1400, 2000)]), SPEC)
+    vertices, _ = mold.solid_mesh(max_edge_mm=80)
+    heights = mold.surface_C.heights(vertices)
+    top, bottom = heights[: len(heights) // 2], heights[len(heights) // 2:]
+    assert np.allclose(top, 0.0, atol=1e-9) and np.allclose(bottom, -SPEC.thickness_mm, atol=1e-9)
