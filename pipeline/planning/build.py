@@ -13,10 +13,7 @@ Durations (per ply, option and action):
 
 from __future__ import annotations
 
-import math
 from typing import Callable, Optional
-
-import numpy as np
 
 from pipeline.artifacts import (
     Action,
@@ -29,6 +26,7 @@ from pipeline.artifacts import (
 from pipeline.cell.model import NotInCell
 from pipeline.cell.mold import part_pose_mm
 from pipeline.errors import BadInput, Infeasible
+from pipeline.geometry.pose import apply
 from pipeline.planning import kinematic
 from pipeline.planning.model import Instance, Job, JobOption, Schedule
 
@@ -113,22 +111,6 @@ def build_instance(
     )
 
 
-def _rotation_z(angle_deg: float) -> np.ndarray:
-    a = math.radians(angle_deg)
-    return np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-
-
-def table_vertices(contour_2d: np.ndarray, offset: np.ndarray, angle_deg: float) -> np.ndarray:
-    """A flat contour (n, 2) laid on the table: p_C = R_z(angle) · [x, y, 0] + offset, (n, 3) mm."""
-    flat = np.column_stack([np.asarray(contour_2d, float), np.zeros(len(contour_2d))])
-    return flat @ _rotation_z(angle_deg).T + np.asarray(offset, float)
-
-
-def form_vertices(contour_3d: np.ndarray, X_CP: np.ndarray) -> np.ndarray:
-    """A contour in the part frame (n, 3) in the cell frame: p_C = X_CP · p_P, (n, 3) mm."""
-    return np.asarray(contour_3d, float) @ X_CP[:3, :3].T + X_CP[:3, 3]
-
-
 def plan_actions(schedule: Schedule, assignment: AssignmentArtifact, plies: PliesArtifact) -> list[Action]:
     """The schedule as plan.json actions in start order, with the geometry the simulation needs."""
     X_CP = None if assignment.part_pose is None else part_pose_mm(assignment.part_pose)
@@ -140,11 +122,11 @@ def plan_actions(schedule: Schedule, assignment: AssignmentArtifact, plies: Plie
         ply = ply_by_name[step.job]
         geometry = None
         if step.kind == "pick" and assigned.table is not None:
-            vertices = table_vertices(np.asarray(ply.contour_2d), assigned.table.offset, assigned.table.angle_deg)
+            vertices = assigned.table.laid_mm(ply.contour_2d)
             tcps = [TcpAt(robot=g.robot, position=g.pick_tcp.position, rotation=g.pick_tcp.rotation) for g in option.grips]
             geometry = ActionGeometry(vertices=vertices.tolist(), tcps=tcps)
         elif step.kind == "place" and X_CP is not None:
-            vertices = form_vertices(np.asarray(ply.contour_3d), X_CP)
+            vertices = apply(X_CP, ply.contour_3d)
             tcps = [TcpAt(robot=g.robot, position=g.drop_tcp.position, rotation=g.drop_tcp.rotation) for g in option.grips]
             geometry = ActionGeometry(vertices=vertices.tolist(), tcps=tcps)
         out.append(

@@ -113,6 +113,18 @@ def test_table_placement_lays_the_mold_axis_along_x_centred_on_the_spot(sample, 
         assert record.table.offset[2] == cell.spec.table.top_z
 
 
+def test_pick_tcps_lie_on_the_flat_pattern_as_laid_on_the_table(sample):
+    plies, result = sample
+    for ply, record in zip(plies.plies, result.plies):
+        X_CF = record.table.X_CF_mm()
+        for option in record.options:
+            for grip in option.grips:
+                laid = record.table.laid_mm(grip.grip_point_2d)[0]
+                assert np.allclose(grip.pick_tcp.position, laid + [0.0, 0.0, NCF.thickness_mm], atol=1e-9)
+                axis_C = X_CF[:3, :2] @ np.asarray(grip.grip_axis_2d)
+                assert np.allclose(np.asarray(grip.pick_tcp.rotation)[:, 0], axis_C / np.linalg.norm(axis_C), atol=1e-9)
+
+
 def test_team_holds_the_rims_along_the_axis_each_robot_on_its_side(sample, cell):
     _, result = sample
     option = result.plies[1].options[0]

@@ -1,0 +1,325 @@
+"""Grip layouts of a ply before any pose: which robots hold it with which grippers, where, along what.
+
+Owns: :class:`Candidate` (robots, grippers, grip centres and axes in the flat pattern) and the
+rules that make or refuse one (the gripper rules themselves are in ``pipeline.cell.grippers``):
+
+* Single robot (:func:`single_candidates`): per robot, the first mounted gripper that takes the
+  ply alone, along the minimum rectangle's long side.
+* Team (:func:`team_candidates`), for every pair of robots: one gripper on each of the two
+  rectangle sides nearest to parallel with the mold axis (the long sides when both are within
+  ``NEAR_45_DEG`` of 45°, :func:`team_rims`), each along the ply's own rim on that side
+  (:func:`rim_line`: a trapezoid's slanted rim, not the rectangle's side, so no corner is left
+  beyond the bar), its centre line ``rim_inset`` × span (at least half a gripper width) in from
+  the rim; each robot takes the rim nearer its rail.
+* Every grip on material (:func:`place_on_material`): the footprint's centre is moved over the
+  flat pattern (shapely) to where it holds the most material, nearest the nominal position
+  among equals; at least ``min_coverage`` of the footprint between the first and last point
+  along it where it meets the ply must lie on the ply (snake segments beyond those points are
+  switched off), else the candidate is refused (:func:`coverage_fault`).
+* The longest flap the grips leave unheld (:func:`unheld_flap_mm`), and whether a gripper of the
+  library that the cell does not mount would take the ply (:func:`library_gripper_that_takes`).
+
+Hands on: candidates (or the faults, one phrase each) to the assignment (``pipeline.cell.assign``),
+which turns them into options with poses (``pipeline.cell.poses``). Flat lengths mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+from typing import Optional
+
+import numpy as np
+import shapely
+
+from pipeline.artifacts import MaterialProps
+from pipeline.cell import grippers as rules
+from pipeline.cell.form import PlyForm, footprint
+from pipeline.cell.model import Cell, GripperSpec, RobotSpec
+from pipeline.cell.robot import RobotKinematics
+
+ALONG_SAMPLES = 9
+ACROSS_SAMPLES = 5
+NEAR_45_DEG = 10.0
+COVERAGE_TOLERANCE = 1e-6
+RIM_BAND = 0.2
+RIM_EDGE_DEG = 15.0
+RIM_TILT_DEG = 20.0
+
+
+@dataclass
+class Candidate:
+    """An option before poses: robots with their grippers, grip centres (2,) and unit axes (2,) (flat, mm)."""
+
+    robots: list[str]
+    grippers: list[GripperSpec]
+    centres: list[np.ndarray]
+    axes: list[np.ndarray]
+    spacing_mm: Optional[float] = None
+
+
+# --------------------------------------------------------------------------- grips on material
+
+
+def place_on_material(
+    form: PlyForm,
+    nominal: np.ndarray,
+    along: np.ndarray,
+    gripper: GripperSpec,
+    extent_along: float,
+    across_offsets: np.ndarray,
+) -> tuple[np.ndarray, float]:
+    """Best gripper centre (2,) near ``nominal`` (2,) and its coverage (see the module docstring).
+
+    Candidates: ``ALONG_SAMPLES`` shifts over ±``extent_along``/2 along the unit ``along`` (2,)
+    times ``across_offsets`` (k,). Held = footprint ∩ ply; coverage = held / the footprint's part
+    between the first and the last point along it where it meets the ply (segments beyond those
+    are off). The candidate holding the most material (to 1 %) wins; among those, the one
+    nearest ``nominal``.
+    """
+    across = np.array([-along[1], along[0]])
+    M = np.vstack([along, across])  # flat → (a, c): along, across the gripper
+    da, dc = np.meshgrid(np.linspace(-0.5 * extent_along, 0.5 * extent_along, ALONG_SAMPLES), across_offsets, indexing="ij")
+    da, dc = da.ravel(), dc.ravel()
+    a0, c0 = M @ nominal
+    a, c = a0 + da, c0 + dc
+    polygon = shapely.transform(form.polygon, lambda xy: xy @ M.T)
+    hl, hw = 0.5 * gripper.length_mm, 0.5 * gripper.width_mm
+    on_ply = shapely.intersection(shapely.box(a - hl, c - hw, a + hl, c + hw), polygon)
+    held = shapely.area(on_ply)
+    bounds = shapely.bounds(on_ply)  # NaN when the footprint misses the ply
+    active = 2 * hw * np.nan_to_num(bounds[:, 2] - bounds[:, 0])
+    coverage = np.where(active > 0, held / np.maximum(active, 1e-12), 0.0)
+    step = 0.01 * max(float(held.max()), 1e-12)
+    order = np.lexsort((np.abs(da), np.abs(dc), -np.round(held / step)))
+    best = order[0]
+    centre = nominal + da[best] * along + dc[best] * across
+    return centre, float(coverage[best])
+
+
+def coverage_fault(g: GripperSpec, coverage: float, cell: Cell) -> Optional[str]:
+    """Why ``coverage`` (the share of ``g``'s footprint on the ply) is too little, or None."""
+    need = cell.spec.assign.min_coverage
+    if coverage < need - COVERAGE_TOLERANCE:
+        return f"no place for {g.name} on material: at best {coverage:.0%} of its footprint on the ply (needs {need:.0%})"
+    return None
+
+
+def unheld_flap_mm(form: PlyForm, cand: Candidate) -> float:
+    """The longest flap the grips leave unheld (mm, flat): the largest distance from the ply's
+    outline (every 20 mm) to the convex hull of the grips' footprints on the ply. Fabric inside
+    the hull hangs between grips (a team's hammock) or lies under one; outside it, it is a
+    cantilever that ``grippers.size_fault``'s bending-length rule bounds for rectangles, but a
+    ply's shape (an L's leg) may still leave a longer one."""
+    held = shapely.union_all([
+        footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon)
+        for c, a, g in zip(cand.centres, cand.axes, cand.grippers)
+    ]).convex_hull
+    outline = shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
+    return float(shapely.distance(outline, held).max())
+
+
+# --------------------------------------------------------------------------- one robot
+
+
+def single_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, mass_kg: float, cell: Cell) -> Optional[str]:
+    """Why ``g`` cannot take the ply alone (material, size, weight, curvature along the long side), or None."""
+    spec = cell.spec.assign
+    kappa = form.curvatures(form.rect_center, form.long_dir)
+    return (
+        rules.material_fault(g, material)
+        or rules.size_fault(g, form.rect_long, form.rect_short, material, spec)
+        or rules.weight_fault([g], mass_kg, spec)
+        or rules.curvature_fault(g, *kappa, form.rect_long, spec)
+    )
+
+
+def single_candidate(form: PlyForm, robot: str, g: GripperSpec, cell: Cell) -> Candidate | str:
+    """The gripper along the min rectangle's long side, moved across within the rectangle onto material."""
+    slack = max(0.0, 0.5 * (form.rect_short - g.width_mm))
+    across = np.linspace(-slack, slack, ACROSS_SAMPLES) if slack > 0 else np.zeros(1)
+    centre, coverage = place_on_material(form, form.rect_center, form.long_dir, g, form.rect_long, across)
+    return coverage_fault(g, coverage, cell) or Candidate([robot], [g], [centre], [form.long_dir.copy()])
+
+
+def single_candidates(form: PlyForm, robots: list[RobotSpec], material: MaterialProps, mass_kg: float,
+                      cell: Cell) -> tuple[list[Candidate], list[str]]:
+    """(candidates, faults): for each of ``robots``, the candidate of its first mounted gripper
+    that takes the ply alone; the faults of the grippers tried before it (or of all of them)."""
+    candidates, faults = [], []
+    for robot in robots:
+        for name in robot.grippers:
+            g = cell.gripper(name)
+            found = single_fault(form, g, material, mass_kg, cell) or single_candidate(form, robot.name, g, cell)
+            if isinstance(found, Candidate):
+                candidates.append(found)
+                break
+            faults.append(found)
+    return candidates, faults
+
+
+# --------------------------------------------------------------------------- two robots
+
+
+def team_rims(form: PlyForm, axis_2d: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """(rim direction (2,), length along it, span across it) of the rectangle sides a team holds."""
+    angle = np.degrees(np.arccos(min(1.0, abs(float(form.long_dir @ axis_2d)))))
+    if angle <= 45.0 + NEAR_45_DEG:
+        return form.long_dir, form.rect_long, form.rect_short
+    return form.short_dir, form.rect_short, form.rect_long
+
+
+def team_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, cell: Cell, axis_2d: np.ndarray) -> Optional[str]:
+    """Why ``g`` cannot hold a rim of the ply in a team (material, size along the rim, curvature), or None."""
+    spec = cell.spec.assign
+    direction, length, _ = team_rims(form, axis_2d)
+    kappa = form.curvatures(form.rect_center, direction)
+    return (
+        rules.material_fault(g, material)
+        or rules.size_fault(g, length, None, material, spec)
+        or rules.curvature_fault(g, *kappa, length, spec)
+    )
+
+
+def rail_distance_mm(kin: RobotKinematics, p_CQ: np.ndarray) -> float:
+    """Distance (mm) of the point ``p_CQ`` (3,) mm from the robot's rail line (through its base, along its x)."""
+    origin, direction = kin.X_CR[:3, 3] * 1000.0, kin.X_CR[:3, 0]
+    offset = p_CQ - origin
+    return float(np.linalg.norm(offset - (offset @ direction) * direction))
+
+
+def rim_line(form: PlyForm, direction: np.ndarray, sign: float, span: float, edge: float,
+             bar_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """(bar direction (2,), nominal bar centre (2,)) for the rim on side ``sign`` of the min rectangle.
+
+    A ply whose rim is not parallel to its rectangle's side (a trapezoid, a kite) would leave its
+    corners beyond a bar laid along the side: unheld flaps longer than the fabric carries (see
+    ``grippers.size_fault``). So the bar follows the ply's own rim: the straight line fitted
+    (principal axis) to the contour within ``RIM_BAND`` × span of the side, counting only contour
+    pieces within ``RIM_EDGE_DEG`` of the side's direction; used when it leans at most
+    ``RIM_TILT_DEG`` from the side and a bar of ``bar_mm`` along it stays within the rim band
+    (its ends lean off the side by at most ``RIM_BAND`` × span, so two bars never cross over a
+    narrow ply), else the side itself. The centre lies ``edge`` inside that line, level with the
+    rectangle's centre along it.
+    """
+    across = np.array([-direction[1], direction[0]])
+    side = form.rect_center + sign * (0.5 * span - edge) * across
+    ring = np.asarray(shapely.LinearRing(form.ply.contour_2d).segmentize(20.0).coords)
+    points, pieces = ring[:-1], np.diff(ring, axis=0)
+    lengths = np.linalg.norm(pieces, axis=1)
+    ok = lengths > 1e-9
+    points, pieces, lengths = points[ok], pieces[ok], lengths[ok]
+    parallel = np.abs(pieces @ direction) / lengths >= np.cos(np.radians(RIM_EDGE_DEG))
+    outward = sign * ((points - form.rect_center) @ across) >= (0.5 - RIM_BAND) * span
+    chosen = points[parallel & outward]
+    if len(chosen) < 2:
+        return direction, side
+    centre = chosen.mean(axis=0)
+    _, _, vt = np.linalg.svd(chosen - centre, full_matrices=False)
+    along = vt[0] if vt[0] @ direction >= 0 else -vt[0]
+    lean = np.sqrt(max(0.0, 1.0 - float(along @ direction) ** 2))
+    if along @ direction < np.cos(np.radians(RIM_TILT_DEG)) or 0.5 * bar_mm * lean > RIM_BAND * span:
+        return direction, side
+    on_line = centre + ((form.rect_center - centre) @ along) * along
+    inward = form.rect_center - on_line
+    inward -= (inward @ along) * along
+    norm = np.linalg.norm(inward)
+    if norm < 1e-9:
+        return direction, side
+    return along, on_line + edge * inward / norm
+
+
+def team_candidate(
+    form: PlyForm, pair: tuple[str, str], gs: tuple[GripperSpec, GripperSpec], cell: Cell, axis_2d: np.ndarray,
+    kins: dict[str, RobotKinematics],
+) -> Candidate | str:
+    """One gripper per rim; on a non-convex ply a grip may move inward (up to one more inset,
+    then, if still off material, up to 35 % of the span) until its footprint is on material."""
+    inset = cell.spec.assign.rim_inset
+    direction, length, span = team_rims(form, axis_2d)
+    across = np.array([-direction[1], direction[0]])
+    centres, axes = [], []
+    for sign, g in zip((-1.0, 1.0), gs):
+        edge = max(inset * span, 0.5 * g.width_mm)  # the bar stays within the rim
+        along, nominal = rim_line(form, direction, sign, span, edge, g.length_mm)
+        kappa = form.curvatures(nominal, along)
+        if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then
+            along, nominal = direction, form.rect_center + sign * (0.5 * span - edge) * across
+        for reach in (inset, 0.35 - inset):
+            inward = np.linspace(0.0, -sign * reach * span, 3 if reach == inset else 8)
+            centre, coverage = place_on_material(form, nominal, along, g, length, inward)
+            fault = coverage_fault(g, coverage, cell)
+            if fault is None:
+                break
+        if fault:
+            return fault
+        centres.append(centre)
+        axes.append(along.copy())
+    form.prefetch(centres)
+    p_C_drops = form.to_cell(np.array(centres))
+    a, b = pair
+    straight = rail_distance_mm(kins[a], p_C_drops[0]) + rail_distance_mm(kins[b], p_C_drops[1])
+    swapped = rail_distance_mm(kins[a], p_C_drops[1]) + rail_distance_mm(kins[b], p_C_drops[0])
+    if swapped < straight:
+        centres, axes = centres[::-1], axes[::-1]
+    spacing = float(np.linalg.norm(centres[0] - centres[1]))
+    return Candidate([a, b], list(gs), centres, axes, spacing)
+
+
+def _rim_gripper(form: PlyForm, robot: RobotSpec, material: MaterialProps, cell: Cell,
+                 axis_2d: np.ndarray) -> tuple[Optional[GripperSpec], list[str]]:
+    """(the first gripper mounted on ``robot`` that may hold a rim of the ply, the faults of those before it)."""
+    faults = []
+    for name in robot.grippers:
+        g = cell.gripper(name)
+        fault = team_fault(form, g, material, cell, axis_2d)
+        if fault is None:
+            return g, faults
+        faults.append(fault)
+    return None, faults
+
+
+def team_candidates(form: PlyForm, material: MaterialProps, mass_kg: float, cell: Cell, axis_2d: np.ndarray,
+                    kins: dict[str, RobotKinematics]) -> tuple[list[Candidate], list[str]]:
+    """(candidates, faults) of every pair of the cell's robots, each robot with its first mounted
+    gripper that may hold a rim, the pair within the weight rule, both grips on material."""
+    candidates, faults = [], []
+    for a, b in combinations(cell.spec.robots, 2):
+        g_a, faults_a = _rim_gripper(form, a, material, cell, axis_2d)
+        g_b, faults_b = _rim_gripper(form, b, material, cell, axis_2d)
+        faults += faults_a + faults_b
+        if g_a is None or g_b is None:
+            continue
+        fault = rules.weight_fault([g_a, g_b], mass_kg, cell.spec.assign)
+        if fault:
+            faults.append(fault)
+            continue
+        found = team_candidate(form, (a.name, b.name), (g_a, g_b), cell, axis_2d, kins)
+        (candidates if isinstance(found, Candidate) else faults).append(found)
+    return candidates, faults
+
+
+# --------------------------------------------------------------------------- the library
+
+
+def library_gripper_that_takes(form: PlyForm, material: MaterialProps, mass_kg: float, cell: Cell,
+                               axis_2d: np.ndarray, kins: dict[str, RobotKinematics]) -> Optional[GripperSpec]:
+    """The first gripper of the library, not mounted in the cell, that would take the ply: alone (on the
+    cell's first robot) or as a team of two such grippers (on its first two robots); None when none would."""
+    mounted = {name for r in cell.spec.robots for name in r.grippers}
+    spec = cell.spec.assign
+    robots = [r.name for r in cell.spec.robots]
+    for g in cell.library.grippers:
+        if g.name in mounted:
+            continue
+        alone = single_fault(form, g, material, mass_kg, cell) or single_candidate(form, robots[0], g, cell)
+        team = None
+        if len(robots) >= 2:
+            team = (
+                team_fault(form, g, material, cell, axis_2d)
+                or rules.weight_fault([g, g], mass_kg, spec)
+                or team_candidate(form, (robots[0], robots[1]), (g, g), cell, axis_2d, kins)
+            )
+        if isinstance(alone, Candidate) or isinstance(team, Candidate):
+            return g
+    return None
