@@ -43,3 +43,13 @@ robots:
     tcp_link: tcp
     grippers: [SV-2400]
     home_joints: [1.5708, -1.5708, 1.5708, 0.0, 1.5708, -1.5708]
+
+# What the simulation's verdict allows (pipeline/cell/model.py ToleranceSpec; these are its
+# defaults): the ±2 mm / ±3° of industrial preforming for a draped ply, 5 mm for its worst node.
+tolerances:
+  placement_mean_mm: 2.0
+  placement_max_mm: 5.0
+  fibre_deg: 3.0
+  slide_mm: 5.0
+  lost_mm: 100.0
+  overrun_s: 0.5

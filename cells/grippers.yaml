@@ -6,9 +6,11 @@
 # preforming (segmented "snake" suction bars, volume-flow (low-vacuum, high-flow)
 # bars, needle grippers); each entry's `source` says how its numbers were reached.
 # Lengths mm, masses kg, forces N, times s.
-# `families`: the material families a gripper may touch, in the material library's
-# words (DRY_FABRIC, PREPREG) and in CATIA's material <Type> words (Fabric, Bi-dir, UD),
-# which a plybook's own material carries instead; compared case-insensitively.
+# `families`: the handling classes a gripper may touch (DRY_FABRIC, PREPREG), as parse
+# resolves every material's (pipeline/plybook/materials.py); a fibre architecture
+# (UD, NCF, woven) is no handling class. What else a gripper may take follows from the
+# material's properties: air permeability (`air_permeable_ok`), areal weight against
+# the holding force (`holding_force_N`), bending length against the overhang.
 schema: layup.grippers/1
 grippers:
   - name: SV-1800
@@ -22,7 +24,7 @@ grippers:
     load_capacity_kg: 12
     holding_force_N: 250
     air_permeable_ok: false
-    families: [DRY_FABRIC, PREPREG, Fabric, Bi-dir, UD]
+    families: [DRY_FABRIC, PREPREG]
     pick_seconds: 3.0
     place_seconds: 4.0
     source: >-
@@ -42,7 +44,7 @@ grippers:
     load_capacity_kg: 16
     holding_force_N: 330
     air_permeable_ok: false
-    families: [DRY_FABRIC, PREPREG, Fabric, Bi-dir, UD]
+    families: [DRY_FABRIC, PREPREG]
     pick_seconds: 3.0
     place_seconds: 4.0
     source: >-
@@ -63,7 +65,7 @@ grippers:
     load_capacity_kg: 12
     holding_force_N: 200
     air_permeable_ok: true
-    families: [DRY_FABRIC, Fabric, Bi-dir, UD]
+    families: [DRY_FABRIC]
     pick_seconds: 2.5
     place_seconds: 4.0
     source: >-
@@ -80,7 +82,7 @@ grippers:
     load_capacity_kg: 6
     holding_force_N: 120
     air_permeable_ok: true
-    families: [DRY_FABRIC, Fabric, Bi-dir, UD]
+    families: [DRY_FABRIC]
     pick_seconds: 2.0
     place_seconds: 3.0
     source: >-

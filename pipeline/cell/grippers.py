@@ -39,7 +39,7 @@ def describe(gripper: GripperSpec) -> str:
 
 def material_fault(gripper: GripperSpec, material: MaterialProps) -> str | None:
     if material.family is not None and material.family.casefold() not in {f.casefold() for f in gripper.families}:
-        return f"material family {material.family} ({material.name}): {gripper.name} may not touch it"
+        return f"{material.family} {material.name}: {gripper.name} may not touch it (it takes {', '.join(gripper.families)})"
     if material.air_permeable and not gripper.air_permeable_ok:
         return f"air-permeable {material.name}: {gripper.name} holds by {gripper.method.replace('_', ' ')}"
     return None

@@ -58,7 +58,7 @@ class GripperSpec(Spec):
     load_capacity_kg: float = Field(gt=0)
     holding_force_N: float = Field(gt=0, description="peel/shear force the grip holds on fabric before it lets go")
     air_permeable_ok: bool = Field(description="can it hold an air-permeable fabric? (vacuum: no; volume flow, needles: yes)")
-    families: list[str] = Field(description="material families it may touch, e.g. DRY_FABRIC, PREPREG")
+    families: list[str] = Field(description="handling classes it may touch: DRY_FABRIC, PREPREG")
     pick_seconds: float = Field(gt=0)
     place_seconds: float = Field(gt=0)
     source: str
@@ -152,6 +152,22 @@ class AssignSpec(Spec):
     )
 
 
+class ToleranceSpec(Spec):
+    """What a laid ply and a run may deviate by before the simulation's verdict fails (mm, degrees, s).
+
+    Defaults: the ±2 mm / ±3° that industrial preforming asks of a draped ply (mean placement
+    error against Mesh_3D and fibre deviation), 5 mm for its worst node; a ply that moves more
+    than ``slide_mm`` after its last release has slid; one whose mean error exceeds ``lost_mm``
+    (or that left the form) is lost; a motion may overrun its slot by ``overrun_s``."""
+
+    placement_mean_mm: float = Field(2.0, gt=0)
+    placement_max_mm: float = Field(5.0, gt=0)
+    fibre_deg: float = Field(3.0, gt=0)
+    slide_mm: float = Field(5.0, gt=0)
+    lost_mm: float = Field(100.0, gt=0)
+    overrun_s: float = Field(0.5, ge=0)
+
+
 class CellFile(Spec):
     schema_: Literal["layup.cell/1"] = Field(alias="schema")
     name: str
@@ -162,6 +178,7 @@ class CellFile(Spec):
     mold: MoldSpec
     robots: list[RobotSpec] = Field(min_length=1)
     assign: AssignSpec = Field(default_factory=AssignSpec)
+    tolerances: ToleranceSpec = Field(default_factory=ToleranceSpec)
 
     @model_validator(mode="after")
     def _unique_robots(self):

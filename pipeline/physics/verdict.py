@@ -2,7 +2,7 @@
 
 Pure data in, data out (no pybullet): the per-ply outcomes, the collisions and
 the slot overruns of a simulation, judged against the cell's tolerances
-(``cell.spec.tolerances``, :class:`Tolerances` here gives the defaults). Every
+(``cell.spec.tolerances``, ``pipeline.cell.model.ToleranceSpec`` with its defaults). Every
 fault is a reason of the contract's kinds; the verdict is ``ok`` only when
 there is none. ``pipeline.physics.simulator`` hands its result here; the
 simulate stage writes the verdict into simulation.json and states it in its
@@ -11,28 +11,10 @@ last line.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 from pipeline.artifacts import Collision, PlyOutcome, SlotOverrun, Verdict, VerdictReason
-
-
-@dataclass(frozen=True)
-class Tolerances:
-    """What a laid ply and a run may deviate by (mm, degrees, seconds).
-
-    Defaults: the ±2 mm / ±3° that industrial preforming asks of a draped ply (mean
-    placement error and fibre deviation), 5 mm for the worst node; a ply that moves
-    more than ``slide_mm`` after its last release has slid; one whose mean error exceeds
-    ``lost_mm`` (or that left the form) is lost; a motion may overrun its slot by
-    ``overrun_s`` before the schedule no longer holds."""
-
-    placement_mean_mm: float = 2.0
-    placement_max_mm: float = 5.0
-    fibre_deg: float = 3.0
-    slide_mm: float = 5.0
-    lost_mm: float = 100.0
-    overrun_s: float = 0.5
+from pipeline.cell.model import ToleranceSpec
 
 
 def robot_robot(collision: Collision, robots: Iterable[str]) -> bool:
@@ -42,7 +24,7 @@ def robot_robot(collision: Collision, robots: Iterable[str]) -> bool:
 
 
 def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overruns: Iterable[SlotOverrun],
-          robots: Iterable[str], tolerances: Tolerances = Tolerances(),
+          robots: Iterable[str], tolerances: ToleranceSpec = ToleranceSpec(),
           folds: dict[str, int] | None = None) -> Verdict:
     """The verdict of a simulation of a cell with ``robots``. ``folds`` maps a ply to the number of
     its triangles of real area that ended turned over (a fold); plies not in it did not fold.

@@ -3,7 +3,8 @@
 import pytest
 
 from pipeline.artifacts import Collision, PlacementError, PlyOutcome, SlotOverrun
-from pipeline.physics.verdict import Tolerances, judge
+from pipeline.cell.model import ToleranceSpec
+from pipeline.physics.verdict import judge
 
 ROBOTS = ["rob1", "rob2"]
 
@@ -47,5 +48,5 @@ def test_folds_robot_collisions_and_overruns():
 
 
 def test_tolerances_are_parameters():
-    loose = Tolerances(placement_mean_mm=3.0, placement_max_mm=8.0)
+    loose = ToleranceSpec(placement_mean_mm=3.0, placement_max_mm=8.0)
     assert judge([_ply("A", mean=2.5, worst=7.0)], [], [], ROBOTS, loose).status == "ok"
