@@ -208,6 +208,7 @@ def simulate(
         f" {len(result.collisions)} collisions; worst placement error "
         f"{0.0 if worst is None else worst.placement_error_mm.max:.1f} mm"
     )
+    typer.echo(result.verdict.line())
 
 
 @app.command()
@@ -236,6 +237,7 @@ def run(
     time_lapse: Optional[float] = typer.Option(None, "--time-lapse"),
     max_plies: Optional[int] = typer.Option(None, "--max-plies"),
     force: bool = typer.Option(False, "--force", help="rerun every stage even when its inputs are unchanged"),
+    check: bool = typer.Option(False, "--check", help="exit 3 when the simulation's verdict is failed (for CI gates)"),
 ) -> None:
     """Parse, assign, plan, simulate and report, skipping stages whose inputs are unchanged."""
     from pipeline.stages import whole
@@ -262,6 +264,14 @@ def run(
         )
     for line in summary:
         typer.echo(line)
+    if check:
+        from pipeline.artifacts import SimulationArtifact
+
+        verdict = SimulationArtifact.model_validate_json((Path(out or default_run_dir(plybook)) / "simulation.json")
+                                                         .read_bytes()).verdict
+        if verdict is None or verdict.status != "ok":
+            console.print("[bold red]layup:[/] --check: the simulation's verdict is failed")
+            raise typer.Exit(3)
 
 
 def main() -> None:

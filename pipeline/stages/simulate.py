@@ -3,7 +3,8 @@
 The plan is played in a headless PyBullet world of the cell with a particle cloth per ply
 (`pipeline.physics.simulator`); a plan in steps runs at the plan's (or the cell's)
 ``step_seconds`` per step. A diverging cloth or a motion the robots cannot make fails the
-stage with exit 3 and writes nothing.
+stage with exit 3 and writes nothing. Every simulation ends in a verdict
+(``pipeline.physics.verdict``) against the cell's tolerances.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from pipeline.artifacts import AssignmentArtifact, PlanArtifact, PliesArtifact, 
 from pipeline.cell.motion import assigned_mold
 from pipeline.errors import BadInput, Infeasible
 from pipeline.physics.simulator import ActionError, SimulationDiverged, simulate
+from pipeline.physics.verdict import judge
 from pipeline.physics.video import CAMERAS
 from pipeline.runfiles import input_ref, load_artifact, staged_outputs
 from pipeline.stages.assign import recorded_cell
@@ -88,6 +90,8 @@ def run(
             wall_seconds=result.wall_seconds,
             video=VIDEO if video else None,
             time_lapse=result.time_lapse,
+            verdict=judge(result.plies, result.collisions, result.overruns, [r.name for r in cell.spec.robots],
+                          cell.spec.tolerances),
         )
         out.write_artifact("simulation.json", artifact)
     return artifact

@@ -151,4 +151,5 @@ def summarize(run_dir: Path, page: Path) -> list[str]:
     breakaways = [p.name for p in sim.plies if p.breakaway]
     lines.append(f"collisions: {len(sim.collisions)}; breakaways: {', '.join(breakaways) or 'none'}")
     lines.append(f"report: {page}")
+    lines.append(sim.verdict.line() if sim.verdict else "verdict: none (simulation.json predates verdicts)")
     return lines
