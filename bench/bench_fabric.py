@@ -24,8 +24,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from pipeline.cell import spacing as S  # noqa: E402
+from pipeline.geometry.pose import pose  # noqa: E402
+from pipeline.geometry.surface import Surface  # noqa: E402
 from pipeline.physics import fabric as F  # noqa: E402
-from pipeline.physics.colliders import CylinderSurface, LaidStack, PlaneBox  # noqa: E402
+from pipeline.physics.colliders import LaidStack, PlaneBox, SurfaceCollider  # noqa: E402
+from pipeline.units import GRAVITY_M_S2  # noqa: E402
 
 OUT = ROOT / "bench" / "out"
 NCF = F.FabricMaterial(areal_weight_kg_m2=0.3, bending_rigidity_Nm=2.682e-4, thickness_m=3e-4, max_strain=0.03)
@@ -37,12 +40,6 @@ RESULTS: dict = {}
 def rectangle(length_mm, width_mm):
     return (np.array([[0, 0], [length_mm, 0], [length_mm, width_mm], [0, width_mm]], float),
             np.array([[0, 1, 2], [0, 2, 3]]))
-
-
-def pose(p, R=np.eye(3)):
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, p
-    return X
 
 
 def table(title, header, rows):
@@ -158,8 +155,8 @@ def cantilever_study(quick):
             with Clock() as clock:
                 drop, angle = cantilever(k * per_c, h)
             ref_drop, ref_angle, *_ = F.elastica_cantilever(k * c, NCF)
-            G_p = NCF.areal_weight_kg_m2 * 9.81 * F.peirce_bending_length(k * c, angle) ** 3
-            G_e = NCF.areal_weight_kg_m2 * 9.81 * F.peirce_bending_length(k * c, ref_angle) ** 3
+            G_p = NCF.areal_weight_kg_m2 * GRAVITY_M_S2 * F.peirce_bending_length(k * c, angle) ** 3
+            G_e = NCF.areal_weight_kg_m2 * GRAVITY_M_S2 * F.peirce_bending_length(k * c, ref_angle) ** 3
             rows.append((f"{h:.1f}", f"{k * c * 1000:.1f} ({k}c)", f"{ref_drop * 1000:.2f}", f"{drop * 1000:.2f}",
                          f"{100 * (drop / ref_drop - 1):+.1f}", f"{math.degrees(ref_angle):.1f}",
                          f"{math.degrees(angle):.1f}", f"{100 * (G_p / NCF.bending_rigidity_Nm - 1):+.1f}",
@@ -178,7 +175,8 @@ def cantilever_study(quick):
 
 def mold_and_table():
     R = 2.2
-    mold = CylinderSurface((0.0, 0.0, R), (1, 0, 0), R, True, (-1.4, 1.4), (-0.5, 0.5))
+    trough = Surface.cylinder((0.0, 0.0, R), (1, 0, 0), R, True, reference=(0, 0, -1))   # s = 0 on its bottom line
+    mold = SurfaceCollider(trough, (-0.5 * R, 0.5 * R), (-1.4, 1.4))
     return mold, PlaneBox((-3.0, 0.0), (2.6, 2.0), 0.8)
 
 
@@ -246,8 +244,9 @@ def transport(res, video_dt=1 / 60, trace=None):
         cloth.grasp(key, pose(p), [W * 500, v * 1000], [1, 0], SV1800["length_mm"], SV1800["width_mm"])
         grips[key] = p
     L0 = D - 2 * e
-    drop_chord = 2 * mold.radius * math.sin(L0 / (2 * mold.radius))  # the grip lines laid on the mold
-    z_drop = mold.radius - math.sqrt(mold.radius**2 - (drop_chord / 2) ** 2) + 0.003
+    radius_m = mold.surface.radius
+    drop_chord = 2 * radius_m * math.sin(L0 / (2 * radius_m))  # the grip lines laid on the mold
+    z_drop = radius_m - math.sqrt(radius_m**2 - (drop_chord / 2) ** 2) + 0.003
     t, T_total, peaks = 0.0, 20.0, {"sag": 0.0, "strain": 0.0, "load": 0.0}
 
     def targets(t):
@@ -273,7 +272,7 @@ def transport(res, video_dt=1 / 60, trace=None):
                 lowered = min(1.0, max(0.0, (t - 10.0) / 3.0))
                 for key, side in (("left", -1), ("right", 1)):
                     # the bar turns about its long axis (x) to the mold's slope at its grip line
-                    tilt = side * math.asin(drop_chord / 2 / mold.radius) * lowered
+                    tilt = side * math.asin(drop_chord / 2 / radius_m) * lowered
                     c, sn = math.cos(tilt), math.sin(tilt)
                     R = np.array([[1, 0, 0], [0, c, -sn], [0, sn, c]])
                     cloth.drive(key, pose([x, side * s / 2, z + NCF.thickness_m / 2], R))
@@ -292,8 +291,9 @@ def transport(res, video_dt=1 / 60, trace=None):
                 trace(t, cloth)
     gap = stack.distance(cloth.x) - NCF.thickness_m / 2
     on_mold = np.abs(gap) < 0.002
-    # where the ply should lie: its flat pattern developed onto the mold, centred
-    goal = mold.point_at(cloth.uv_mm[:, 0] / 1000 - W / 2, cloth.uv_mm[:, 1] / 1000 - D / 2, NCF.thickness_m / 2)
+    # where the ply should lie: its flat pattern developed onto the mold, centred (u along the axis: t)
+    st = np.column_stack([cloth.uv_mm[:, 1] / 1000 - D / 2, cloth.uv_mm[:, 0] / 1000 - W / 2])
+    goal = mold.surface.points(st, NCF.thickness_m / 2)
     error = np.linalg.norm(cloth.x - goal, axis=1)
     substeps = cloth.substeps_done
     return (cloth, clock, substeps, peaks, float(np.mean(on_mold)), float(np.abs(gap).max()), inset,

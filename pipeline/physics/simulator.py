@@ -40,7 +40,8 @@ from pipeline.cell.model import Cell
 from pipeline.cell.robot import RobotKinematics
 from pipeline.physics import video as vid
 from pipeline.cell.mold import Mold
-from pipeline.physics.colliders import CylinderSurface, LaidStack, PlaneBox, PlaneSurface
+from pipeline.geometry.surface import Surface
+from pipeline.physics.colliders import LaidStack, PlaneBox, SurfaceCollider
 from pipeline.physics.fabric import Cloth, FabricMaterial
 from pipeline.cell.motion import MOLD_MESH_EDGE_MM, ActionMotions, Motion, MotionError, grip_pose, obstacle_top_m, pose
 from pipeline.physics.motion import Piece, RobotTimeline
@@ -289,23 +290,19 @@ def make_ply_state(plies: PliesArtifact, assignment: AssignmentArtifact, cell: C
 # --------------------------------------------------------------------------- the run
 
 
-def mold_collider(mold: Mold) -> CylinderSurface | PlaneSurface:
-    """The fabric collider of the mold's surface (metres), over the same extent as its solid.
+def mold_surface_C_mm(mold: Mold) -> Surface:
+    """The mold's tool surface, cell frame C, mm, built from the `Mold`'s fields (whose (s, t) are
+    the `Surface` conventions); once `Mold` holds its `Surface` this is ``mold.surface``."""
+    return Surface(mold.kind, origin=np.asarray(mold.point_C, float), first=np.asarray(mold.first_C, float),
+                   second=np.asarray(mold.second_C, float),
+                   normal=None if mold.normal_C is None else np.asarray(mold.normal_C, float),
+                   radius=mold.radius_mm, concave=None if mold.concave is None else bool(mold.concave))
 
-    `Mold` (cell frame, mm) measures s across (arc length from ``first_C``, towards
-    ``second × first``) and t along ``second_C``; the colliders measure the same way.
-    """
-    point = np.asarray(mold.point_C, float) / 1000.0
-    s_range = np.asarray(mold.s_range, float) / 1000.0
-    t_range = np.asarray(mold.t_range, float) / 1000.0
-    if mold.kind == "cylinder":
-        radius = mold.radius_mm / 1000.0
-        first = np.asarray(mold.first_C, float)
-        # the collider's θ = 0 line is where the normal is `up`: axis → surface is −up (concave), +up (convex)
-        up = -first if mold.concave else first
-        return CylinderSurface(point, mold.second_C, radius, bool(mold.concave), tuple(t_range),
-                               tuple(s_range / radius), up=up)
-    return PlaneSurface(point, mold.normal_C, mold.first_C, tuple(s_range), tuple(t_range))
+
+def mold_collider(mold: Mold) -> SurfaceCollider:
+    """The fabric collider of the mold's surface (metres), over the same (s, t) extent as its solid."""
+    return SurfaceCollider(mold_surface_C_mm(mold).scaled(0.001), np.asarray(mold.s_range, float) / 1000.0,
+                           np.asarray(mold.t_range, float) / 1000.0)
 
 
 def mold_solid_m(mold: Mold) -> tuple[np.ndarray, np.ndarray]:
@@ -400,9 +397,7 @@ def simulate(
             lapse = float(time_lapse) if time_lapse else vid.default_time_lapse(process_end)
             frame_dt = lapse / vid.FPS
             total_frames = int(process_end / frame_dt) + 1
-            (a0, a1), (b0, b1) = mold_surface.coords_range()
-            mold_center = np.asarray(mold_surface.point_at(0.5 * (a0 + a1), 0.5 * (b0 + b1))).reshape(-1)
-            cam = vid.camera(cell, camera, mold_center)
+            cam = vid.camera(cell, camera, mold_surface.centre())
             backdrop = vid.backdrop(cam)
             writer = vid.VideoWriter(video_path)
         next_frame = 0.0

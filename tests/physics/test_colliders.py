@@ -5,9 +5,21 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.physics.colliders import CylinderSurface, LaidStack, PlaneBox, PlaneSurface
+from pipeline.geometry.surface import Surface
+from pipeline.physics.colliders import LaidStack, PlaneBox, SurfaceCollider
 
 T = 0.002  # sheet thickness (m): particles end 1 mm in front of the surface
+
+
+def cylinder(axis_point, axis, R, concave, s_range, t_range):
+    """A cylinder patch whose s = 0 line faces up (a trough's bottom line, a convex tool's crown):
+    s = arc length across, t = along the axis (`Surface`'s conventions)."""
+    bottom_or_crown = (0.0, 0.0, -1.0 if concave else 1.0)
+    return SurfaceCollider(Surface.cylinder(axis_point, axis, R, concave, reference=bottom_or_crown), s_range, t_range)
+
+
+def st(s, t):
+    return np.column_stack(np.broadcast_arrays(np.asarray(s, float), np.asarray(t, float)))
 
 
 def test_table_top_pushes_points_up_to_half_thickness_within_its_extent():
@@ -29,7 +41,7 @@ def test_table_top_pushes_points_up_to_half_thickness_within_its_extent():
 
 def test_tilted_plane_projects_along_its_normal():
     normal = np.array([0.0, -math.sin(0.3), math.cos(0.3)])
-    plane = PlaneSurface((0, 0, 0), normal, (1, 0, 0), (-1, 1), (-1, 1))
+    plane = SurfaceCollider(Surface.plane((0, 0, 0), normal, (1, 0, 0)), (-1, 1), (-1, 1))
     x = np.array([[0.2, 0.0, -0.01]])
     out, n = plane.project(x, T)
     assert plane.distance(out)[0] == pytest.approx(T / 2)
@@ -41,26 +53,25 @@ def test_tilted_plane_projects_along_its_normal():
 def test_cylinder_projection_lands_at_half_thickness_with_normal_to_the_axis(concave):
     R = 2.2
     axis_point = np.array([0.0, 0.0, R if concave else -R])
-    cyl = CylinderSurface(axis_point, (1, 0, 0), R, concave, (-1.0, 1.0), (-0.5, 0.5))
+    cyl = cylinder(axis_point, (1, 0, 0), R, concave, (-0.5 * R, 0.5 * R), (-1.0, 1.0))
     rng = np.random.default_rng(1)
-    s, t = rng.uniform(-0.9, 0.9, 50), rng.uniform(-1.0, 1.0, 50)
-    below = cyl.point_at(s, t, offset_m=-0.01)          # 10 mm inside the solid
+    s, t = rng.uniform(-1.0, 1.0, 50), rng.uniform(-0.9, 0.9, 50)
+    below = cyl.surface.points(st(s, t), height=-0.01)          # 10 mm inside the solid
     out, n = cyl.project(below, T)
     np.testing.assert_allclose(cyl.distance(out), T / 2, atol=1e-12)
-    s2, t2 = cyl.surface_coords(out)
-    np.testing.assert_allclose(s2, s, atol=1e-12)
-    np.testing.assert_allclose(t2, t, atol=1e-12)
+    np.testing.assert_allclose(cyl.surface.st(out), st(s, t), atol=1e-12)
     to_axis = axis_point[1:] - out[:, 1:]
     dots = np.einsum("ij,ij->i", n[:, 1:], to_axis / np.linalg.norm(to_axis, axis=1)[:, None])
     np.testing.assert_allclose(dots, 1.0 if concave else -1.0, atol=1e-12)
-    # the surface at t = 0 faces up
-    assert cyl.point_at(0.0, 0.0)[2] == pytest.approx(0.0)
+    # the surface at s = 0 faces up, and s grows toward axis × first (+y for the trough, −y on the crown)
+    assert cyl.surface.points(st(0.0, 0.0))[0, 2] == pytest.approx(0.0)
+    assert np.sign(cyl.surface.points(st(0.1, 0.0))[0, 1]) == (1.0 if concave else -1.0)
 
 
 def test_cylinder_leaves_points_outside_its_arc_and_length_alone():
     R = 2.2
-    cyl = CylinderSurface((0, 0, R), (1, 0, 0), R, True, (-1.0, 1.0), (-0.3, 0.3))
-    x = np.vstack([cyl.point_at(1.2, 0.0, -0.01), cyl.point_at(0.0, 0.4 * R, -0.01), cyl.point_at(0, 0, 0.1)])
+    cyl = cylinder((0, 0, R), (1, 0, 0), R, True, (-0.3 * R, 0.3 * R), (-1.0, 1.0))
+    x = cyl.surface.points(st([0.0, 0.4 * R, 0.0], [1.2, 0.0, 0.0]), height=[-0.01, -0.01, 0.1])
     out, n = cyl.project(x, T)
     np.testing.assert_array_equal(out, x)
     assert not n.any()
@@ -68,17 +79,17 @@ def test_cylinder_leaves_points_outside_its_arc_and_length_alone():
 
 def test_laid_stack_raises_the_surface_where_a_ply_lies():
     R = 2.2
-    cyl = CylinderSurface((0, 0, R), (1, 0, 0), R, True, (-1.0, 1.0), (-0.5, 0.5))
+    cyl = cylinder((0, 0, R), (1, 0, 0), R, True, (-0.5 * R, 0.5 * R), (-1.0, 1.0))
     stack = LaidStack(cyl, thickness_m=0.0003, cell_m=0.01)
-    # a laid patch: s in [-0.3, 0.3], t in [-0.2, 0.2], resting at half its thickness
+    # a laid patch: s in [-0.3, 0.3] (across), t in [-0.2, 0.2] (along), resting at half its thickness
     S, Tt = np.meshgrid(np.linspace(-0.3, 0.3, 7), np.linspace(-0.2, 0.2, 5), indexing="ij")
-    patch = cyl.point_at(S.ravel(), Tt.ravel(), 0.00015)
+    patch = cyl.surface.points(st(S.ravel(), Tt.ravel()), height=0.00015)
     idx = np.arange(35).reshape(7, 5)
     tris = np.concatenate([np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()]),
                            np.column_stack([idx[:-1, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])])
     stack.add_ply(patch, tris)
     stack.add_ply(patch, tris)                      # two plies on top of each other
-    x = cyl.point_at(np.array([0.0, 0.0, 0.7]), np.array([0.0, 0.1, 0.0]), -0.005)
+    x = cyl.surface.points(st([0.0, 0.0, 0.7], [0.0, 0.1, 0.0]), height=-0.005)
     out, _ = stack.project(x, T)
     d = cyl.distance(out)
     np.testing.assert_allclose(d[:2], 2 * 0.0003 + T / 2, atol=1e-12)   # over the laid plies
@@ -88,7 +99,7 @@ def test_laid_stack_raises_the_surface_where_a_ply_lies():
 
 
 def test_kernel_and_numpy_signed_distance_agree():
-    cyl = CylinderSurface((0, 0, 2.0), (0.6, 0.8, 0), 2.0, True, (-5, 5), (-1.5, 1.5))
+    cyl = cylinder((0, 0, 2.0), (0.6, 0.8, 0), 2.0, True, (-1.5 * 2.0, 1.5 * 2.0), (-5, 5))
     rng = np.random.default_rng(3)
     x = rng.uniform(-1, 1, (200, 3)) + [0, 0, 0.2]
     out, n = cyl.project(x, T)
@@ -96,22 +107,23 @@ def test_kernel_and_numpy_signed_distance_agree():
     assert hit.any() and (~hit).any()
     np.testing.assert_allclose(cyl.distance(out[hit]), T / 2, atol=1e-12)
     d = cyl.distance(x[~hit])
-    _, t = cyl.surface_coords(x[~hit])
-    outside_arc = np.abs(t) > 1.5 * 2.0
+    s = cyl.surface.st(x[~hit])[:, 0]
+    outside_arc = np.abs(s) > 1.5 * 2.0
     assert np.all((d >= T / 2) | (d <= -cyl.depth_m) | outside_arc)
     np.testing.assert_array_equal(out[~hit], x[~hit])
 
 
 def test_bounding_boxes_hold_every_point_a_collider_acts_on():
     R = 2.2
-    cyl = CylinderSurface((0, 0, R), (1, 0, 0), R, True, (-1.0, 1.0), (-0.5, 0.5))
+    cyl = cylinder((0, 0, R), (1, 0, 0), R, True, (-0.5 * R, 0.5 * R), (-1.0, 1.0))
     stack = LaidStack(cyl, 0.0003)
     table = PlaneBox((1.0, 0.0), (2.0, 1.0), 0.8)
     rng = np.random.default_rng(5)
     for col in (cyl, stack, table):
-        (a0, a1), (b0, b1) = (cyl if col is stack else col).coords_range()
         base = cyl if col is stack else col
-        pts = base.point_at(rng.uniform(a0, a1, 500), rng.uniform(b0, b1, 500), rng.uniform(-0.019, 0.0005, 500))
+        (s0, s1), (t0, t1) = base.s_range_m, base.t_range_m
+        pts = base.surface.points(st(rng.uniform(s0, s1, 500), rng.uniform(t0, t1, 500)),
+                                  height=rng.uniform(-0.019, 0.0005, 500))
         out, n = col.project(pts, T)
         assert n.any(axis=1).all()
         lo, hi = col.aabb()

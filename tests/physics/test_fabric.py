@@ -1,13 +1,19 @@
 """The particle fabric against analytic mechanics (coarse meshes; bench/bench_fabric.py has the fine figures)."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from pipeline.cell import spacing as S
+from pipeline.geometry.pose import pose, rotation_z
+from pipeline.geometry.surface import Surface
 from pipeline.physics import fabric as F
-from pipeline.physics.colliders import CylinderSurface, PlaneSurface
+from pipeline.physics.colliders import LaidStack, SurfaceCollider
+from pipeline.units import GRAVITY_M_S2
 
 NCF = F.FabricMaterial(areal_weight_kg_m2=0.3, bending_rigidity_Nm=2.682e-4, thickness_m=3e-4, max_strain=0.03)
 STRING = F.FabricMaterial(areal_weight_kg_m2=0.3, bending_rigidity_Nm=1e-7, thickness_m=3e-4, max_strain=0.03)
@@ -17,12 +23,6 @@ def rectangle(length_mm, width_mm):
     """A two-triangle flat mesh of a length × width rectangle (the 'source' mesh)."""
     nodes = np.array([[0, 0], [length_mm, 0], [length_mm, width_mm], [0, width_mm]], float)
     return nodes, np.array([[0, 1, 2], [0, 2, 3]])
-
-
-def pose(p, R=np.eye(3)):
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, p
-    return X
 
 
 def hang_between_bars(material, L0, width, spacing, res, settle_s=4.0, **kw):
@@ -89,7 +89,7 @@ def test_sag_between_two_bars_follows_the_inextensible_catenary(ratio):
     # each bar carries half the weight vertically, the catenary's H horizontally
     z = S._catenary_z(ratio * L0, L0)
     a = ratio * L0 / (2 * z)
-    weight = STRING.areal_weight_kg_m2 * 9.81 * L0 * width
+    weight = STRING.areal_weight_kg_m2 * GRAVITY_M_S2 * L0 * width
     tension = weight / L0 * math.sqrt(a**2 + (L0 / 2) ** 2)
     for load in cloth.gripper_loads_N().values():
         assert load == pytest.approx(tension, rel=0.05)
@@ -123,22 +123,35 @@ def test_cantilever_matches_the_elastica_and_peirce():
     # ASTM D1388: at an overhang of 2c the tip line has dropped 41.5° (the elastica agrees);
     # Peirce's formula gives G back from the angle the particles reach
     assert math.degrees(ref_angle) == pytest.approx(41.5, abs=0.5)
-    assert NCF.areal_weight_kg_m2 * 9.81 * F.peirce_bending_length(2 * c) ** 3 == pytest.approx(NCF.bending_rigidity_Nm)
     angle = math.atan2(drop, reach)
-    G_peirce = NCF.areal_weight_kg_m2 * 9.81 * F.peirce_bending_length(2 * c, angle) ** 3
+    G_peirce = NCF.areal_weight_kg_m2 * GRAVITY_M_S2 * F.peirce_bending_length(2 * c, angle) ** 3
     assert G_peirce == pytest.approx(NCF.bending_rigidity_Nm, rel=0.10)
+
+
+def test_the_astm_overhang_of_the_elastica_gives_back_the_bending_rigidity():
+    c = NCF.bending_length_m
+    weight = NCF.areal_weight_kg_m2 * GRAVITY_M_S2
+    # ASTM D1388: find the overhang at which the elastica's clamp-to-tip line has dropped 41.5°;
+    # half of it is the bending length, and m_A g c³ is G
+    overhang = brentq(lambda l: math.degrees(F.elastica_cantilever(l, NCF)[1]) - 41.5, 1.5 * c, 2.5 * c, xtol=1e-7)
+    assert weight * F.peirce_bending_length(overhang) ** 3 == pytest.approx(NCF.bending_rigidity_Nm, rel=0.005)
+    # Peirce's formula on the elastica's own angle: exact for a small drop, over G as the drop grows
+    G_peirce = [weight * F.peirce_bending_length(k * c, F.elastica_cantilever(k * c, NCF)[1]) ** 3 for k in (1, 2)]
+    assert G_peirce[0] == pytest.approx(NCF.bending_rigidity_Nm, rel=0.005)
+    assert NCF.bending_rigidity_Nm * 1.03 < G_peirce[1] < NCF.bending_rigidity_Nm * 1.08
 
 
 def test_elastica_tends_to_the_linear_beam_for_short_overhangs():
     l = 0.2 * NCF.bending_length_m
     drop, *_ = F.elastica_cantilever(l, NCF)
-    q = NCF.areal_weight_kg_m2 * 9.81
+    q = NCF.areal_weight_kg_m2 * GRAVITY_M_S2
     assert drop == pytest.approx(q * l**4 / (8 * NCF.bending_rigidity_Nm), rel=0.01)
 
 
 def test_ply_released_above_a_concave_mold_settles_onto_it():
     R = 2.2
-    mold = CylinderSurface((0.4, 0.0, R), (1, 0, 0), R, True, (-0.6, 0.6), (-0.5, 0.5))
+    trough = Surface.cylinder((0.4, 0.0, R), (1, 0, 0), R, True, reference=(0, 0, -1))   # s = 0 on its bottom line
+    mold = SurfaceCollider(trough, (-0.5 * R, 0.5 * R), (-0.6, 0.6))
     cloth = F.Cloth(*rectangle(800, 600), NCF, resolution_mm=50, damping_per_s=2.0)
     cloth.lay_flat(np.eye(3), [0.0, -0.3, 0.05])        # flat, 30 mm above the mold at its rims
     for _ in range(120):
@@ -153,7 +166,7 @@ def test_ply_released_above_a_concave_mold_settles_onto_it():
 def test_friction_holds_a_ply_on_a_slope_below_its_friction_angle_only():
     slope = math.radians(15)                            # tan 15° = 0.27
     normal = np.array([0.0, -math.sin(slope), math.cos(slope)])
-    plane = PlaneSurface((0, 0, 0), normal, (1, 0, 0), (-1, 1), (-1, 1))
+    plane = SurfaceCollider(Surface.plane((0, 0, 0), normal, (1, 0, 0)), (-1, 1), (-1, 1))
     R_WF = np.column_stack([[1, 0, 0], np.cross(normal, [1, 0, 0]), normal])
     moved = {}
     for mu in (0.5, 0.1):
@@ -179,8 +192,7 @@ def test_gripper_carries_its_particles_rigidly_and_holds_the_weight():
     assert len(held) >= 5 and set(cloth.grips) == {"g"}
     with pytest.raises(ValueError):
         cloth.grasp("g", X0, [200, 290], [1, 0], 400, 20)
-    c, s = math.cos(0.3), math.sin(0.3)
-    X1 = pose([0.3, 0.5, 1.2], np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]))
+    X1 = pose([0.3, 0.5, 1.2], rotation_z(math.degrees(0.3)))
     for _ in range(240):
         cloth.drive("g", X1)
         cloth.step(1 / 60)
@@ -188,7 +200,7 @@ def test_gripper_carries_its_particles_rigidly_and_holds_the_weight():
     expected = offsets @ X1[:3, :3].T + X1[:3, 3]
     np.testing.assert_allclose(cloth.x[held], expected, atol=1e-12)
     # hanging still from one bar: the bar holds the ply's weight
-    assert cloth.gripper_loads_N()["g"] == pytest.approx(cloth.mass_kg.sum() * 9.81, rel=0.02)
+    assert cloth.gripper_loads_N()["g"] == pytest.approx(cloth.mass_kg.sum() * GRAVITY_M_S2, rel=0.02)
     assert cloth.sag_mm() == pytest.approx(300, abs=5)        # hangs its length below the bar's edge row
     cloth.release("g")
     assert cloth.grips == {} and cloth.sag_mm() == 0.0
@@ -261,9 +273,7 @@ def test_recommended_team_inset_lies_inside_the_admissible_band():
 
 
 def test_a_ply_settles_on_the_laid_stack_one_thickness_higher():
-    from pipeline.physics.colliders import LaidStack
-
-    mold = PlaneSurface((0, 0, 0), (0, 0, 1), (1, 0, 0), (-0.1, 0.6), (-0.1, 0.5))
+    mold = SurfaceCollider(Surface.plane((0, 0, 0), (0, 0, 1), (1, 0, 0)), (-0.1, 0.6), (-0.1, 0.5))
     stack = LaidStack(mold, thickness_m=NCF.thickness_m)
     first = F.Cloth(*rectangle(400, 300), NCF, resolution_mm=50)
     first.lay_flat(np.eye(3), [0, 0, 0.01])
@@ -281,29 +291,50 @@ def test_a_ply_settles_on_the_laid_stack_one_thickness_higher():
     np.testing.assert_allclose(second.x[beyond, 2], 0.5 * NCF.thickness_m, atol=1e-6)
 
 
-class NumpyFloor:
-    """A collider written only against the `Collider` protocol (no numba fast path)."""
+def test_a_collider_the_numba_loop_does_not_know_is_refused():
+    class NumpyFloor:
+        def project(self, x, thickness_m):
+            return x, np.zeros_like(x)
 
-    def __init__(self, z):
-        self.z = z
-
-    def project(self, x, thickness_m):
-        out, n = x.copy(), np.zeros_like(x)
-        low = x[:, 2] < self.z + thickness_m / 2
-        out[low, 2] = self.z + thickness_m / 2
-        n[low] = [0, 0, 1]
-        return out, n
+    cloth = F.Cloth(*rectangle(400, 300), NCF, resolution_mm=50)
+    with pytest.raises(TypeError, match="NumpyFloor"):
+        cloth.step(1 / 60, [NumpyFloor()])
+    assert cloth.time_s == 0.0
 
 
-def test_any_protocol_collider_works_like_the_built_in_one():
-    runs = []
-    for floor in (NumpyFloor(0.5), PlaneSurface((0, 0, 0.5), (0, 0, 1), (1, 0, 0), (-9, 9), (-9, 9))):
-        cloth = F.Cloth(*rectangle(400, 300), NCF, resolution_mm=50)
-        cloth.lay_flat(np.eye(3), [0, 0, 0.52])
-        cloth.grasp("g", pose([0.0, 0.15, 0.52]), [0, 150], [0, 1], 300, 20)
-        for k in range(30):
-            cloth.drive("g", pose([0.2 * (k + 1) / 30, 0.15, 0.52]))    # drag it 0.2 m over the floor
-            cloth.step(1 / 60, [floor])
-        runs.append(cloth.x.copy())
-    np.testing.assert_allclose(runs[0], runs[1], atol=1e-9)
-    assert runs[0][:, 2].min() == pytest.approx(0.5 + NCF.thickness_m / 2)
+# --------------------------------------------------------------------------- exporters' meshes
+
+
+def test_the_fabric_locates_its_particles_without_matplotlib():
+    code = ("import sys, numpy as np; from pipeline.physics import fabric as F; "
+            "F.Cloth(np.array([[0, 0], [300, 0], [300, 200], [0, 200]], float), np.array([[0, 1, 2], [0, 2, 3]]), "
+            "F.FabricMaterial(0.3, 2.7e-4, 3e-4, 0.03), resolution_mm=50); print('matplotlib' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_the_cloth_builds_on_a_mesh_with_a_sliver_folded_over_by_rounding():
+    """An exporter's 300 × 200 mm ply: its bottom edge is straight, its nodes placed along it at
+    23° and rounded to 2 decimals, and a zero-area sliver over three of them. The winding is
+    consistent, but the rounding put the middle node outside the edge, so the sliver comes out
+    clockwise and overlaps its neighbours: matplotlib's TriFinder refused this mesh
+    ("Triangulation is invalid")."""
+    along = np.array([math.cos(math.radians(23)), math.sin(math.radians(23))])
+    inward = np.array([-along[1], along[0]])
+    edge = np.round(np.array([0.0, 100.0, 200.0, 300.0])[:, None] * along, 2)
+    top = np.round(np.array([0.0, 150.0, 300.0])[:, None] * along + 200.0 * inward, 2)
+    nodes = np.vstack([edge, top])
+    tris = np.array([[0, 1, 4], [1, 5, 4], [1, 2, 5], [2, 3, 5], [3, 6, 5], [0, 2, 1]])
+    a, b = nodes[tris[:, 1]] - nodes[tris[:, 0]], nodes[tris[:, 2]] - nodes[tris[:, 0]]
+    signed = 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    assert signed[:-1].min() > 0 and -1e-4 * signed[:-1].mean() < signed[-1] < 0
+    field = np.column_stack([nodes, 3 * nodes[:, 0] - nodes[:, 1] + 7])
+    for resolution in (None, 50):
+        cloth = F.Cloth(nodes, tris, NCF, resolution_mm=resolution)
+        assert cloth.area_m2 == pytest.approx(0.3 * 0.2, rel=1e-3)
+        np.testing.assert_allclose(cloth.interpolate(field)[:, :2], cloth.uv_mm, atol=1e-6)
+        np.testing.assert_allclose(cloth.interpolate(field)[:, 2], 3 * cloth.uv_mm[:, 0] - cloth.uv_mm[:, 1] + 7,
+                                   atol=1e-6)
+        cloth.lay_flat(np.eye(3), [0, 0, 1.0])
+        cloth.step(1 / 60)
+        assert not cloth.diverged()

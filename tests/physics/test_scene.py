@@ -96,13 +96,15 @@ def test_collision_episodes_are_reported_once_at_their_first_time():
 
 def test_mold_collider_lies_on_the_mold_solid_top(world):
     _, mold, _ = world
-    surface = mold_collider(mold)
-    (a0, a1), (b0, b1) = surface.coords_range()
-    a, b = np.meshgrid(np.linspace(a0, a1, 5), np.linspace(b0, b1, 5))
-    points = surface.point_at(a.ravel(), b.ravel())
-    st = np.column_stack([b.ravel(), a.ravel()]) * 1000.0  # Mold: s across (arc), t along the axis
-    assert np.allclose(points * 1000.0, mold.surface_points(st), atol=1e-6)
-    assert np.allclose(surface.distance(points), 0.0, atol=1e-9)
+    collider = mold_collider(mold)
+    s, t = np.meshgrid(np.linspace(*collider.s_range_m, 5), np.linspace(*collider.t_range_m, 5))
+    st_m = np.column_stack([s.ravel(), t.ravel()])
+    points = collider.surface.points(st_m)
+    # the same (s, t) on both: s across (arc length from first_C), t along the axis
+    assert np.allclose(points * 1000.0, mold.surface_points(st_m * 1000.0), atol=1e-6)
+    assert np.allclose(collider.distance(points), 0.0, atol=1e-9)
+    np.testing.assert_allclose(np.array([collider.s_range_m, collider.t_range_m]) * 1000.0,
+                               [mold.s_range, mold.t_range], atol=1e-9)
 
 
 def test_frame_draws_a_cloth_in_front_of_the_mold_and_writes_decodable_h264(world, tmp_path: Path):
@@ -110,9 +112,9 @@ def test_frame_draws_a_cloth_in_front_of_the_mold_and_writes_decodable_h264(worl
     cam = vid.camera(cell, "mold", mold.point_C / 1000.0 + [0, 0, -2.2])
     image, depth = scene.render(cam.view, cam.projection, vid.WIDTH, vid.HEIGHT, cam.near_m, cam.far_m)
     assert image.shape == (vid.HEIGHT, vid.WIDTH, 3) and np.isfinite(depth).any()
-    surface = mold_collider(mold)
-    a, b = np.meshgrid(np.linspace(-0.5, 0.5, 11), np.linspace(-0.4, 0.4, 9), indexing="ij")
-    x = surface.point_at(a.ravel(), b.ravel(), 0.00015)
+    surface = mold_collider(mold).surface
+    t, s = np.meshgrid(np.linspace(-0.5, 0.5, 11), np.linspace(-0.4, 0.4, 9), indexing="ij")   # along, across
+    x = surface.points(np.column_stack([s.ravel(), t.ravel()]), 0.00015)
     tris = []
     for i in range(10):
         for j in range(8):
