@@ -1,5 +1,9 @@
 """The lay-up video: camera presets, cloth drawn into each frame, a caption, H.264 via imageio-ffmpeg.
 
+Owns the video of a simulation: `Recorder` captures a frame every ``time_lapse / FPS`` process
+seconds (the process clock in `pipeline.physics.simulator` asks it `due` and hands it the scene,
+the plies' meshes and what the robots are doing) and writes them through `VideoWriter`.
+
 A frame is the rigid world from `pipeline.physics.scene.Scene.render` (PyBullet's TinyRenderer,
 with its eye-space depth), over a precomputed floor-and-sky `backdrop`, with every ply's current
 particle mesh rasterised on top by `draw_cloth` (z-tested against the rendered depth, flat
@@ -24,6 +28,7 @@ from pipeline.physics.bullet import pybullet
 from PIL import Image, ImageDraw, ImageFont
 
 from pipeline.cell.model import Cell
+from pipeline.physics.scene import Scene
 
 WIDTH, HEIGHT = 854, 480
 FPS = 15
@@ -220,3 +225,48 @@ def decode_info(path: Path) -> tuple[int, tuple[int, int], str]:
     meta = reader.__next__()
     count = sum(1 for _ in reader)
     return count, tuple(meta["size"]), meta.get("codec", "")
+
+
+class Recorder:
+    """The video of a run: a frame every ``time_lapse / FPS`` process seconds, through ``preset``'s
+    camera (`camera`, aimed at ``target_m`` (3,), the mold's centre), written to ``path``.
+
+    ``time_lapse`` (process seconds per video second) defaults to `default_time_lapse` of
+    ``process_end_s``. Ask `due(t_s)` every tick and `capture` when it is; `close` at the end.
+    """
+
+    def __init__(self, path: Path, cell: Cell, preset: str, target_m: np.ndarray, process_end_s: float,
+                 time_lapse: Optional[float] = None):
+        self.time_lapse = float(time_lapse) if time_lapse else default_time_lapse(process_end_s)
+        self.frame_dt_s = self.time_lapse / FPS
+        self.total_frames = int(process_end_s / self.frame_dt_s) + 1
+        self.camera = camera(cell, preset, target_m)
+        self._backdrop = backdrop(self.camera)
+        self._writer = VideoWriter(path)
+        self._next_s = 0.0
+
+    @property
+    def frames(self) -> int:
+        return self._writer.frames
+
+    def due(self, t_s: float) -> bool:
+        """A frame is due at process time ``t_s``."""
+        return t_s >= self._next_s - 1e-9
+
+    def capture(self, scene: Scene, t_s: float, plies: list[tuple[int, np.ndarray, np.ndarray]],
+                doing: list[str]) -> None:
+        """One frame: the ``scene`` as posed now, every ply of ``plies`` ((stacking index, x (p, 3) m,
+        triangles (t, 3)) in drawing order) rasterised over it, the time and ``doing`` as caption."""
+        cam = self.camera
+        image, depth = scene.render(cam.view, cam.projection, WIDTH, HEIGHT, cam.near_m, cam.far_m)
+        image = compose(image, depth, self._backdrop)
+        cloth_depth = np.full(depth.shape, np.inf)
+        for index, x, triangles in plies:
+            draw_cloth(image, depth, cloth_depth, cam, x, triangles, ply_rgba(index))
+        lines = [f"t = {t_s:7.1f} s   (time-lapse x{self.time_lapse:.0f})", "   ".join(doing) or "idle"]
+        self._writer.add(caption(image, lines))
+        self._next_s += self.frame_dt_s
+
+    def close(self) -> None:
+        self._writer.close()
+

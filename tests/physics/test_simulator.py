@@ -8,9 +8,11 @@ from pipeline.artifacts import DependenciesArtifact, PlanArtifact
 from pipeline.cell.model import load_cell
 from pipeline.cell.motion import hang_m, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
+from pipeline.errors import Infeasible
 from pipeline.planning import solve
 from pipeline.planning.build import build_instance, plan_actions
-from pipeline.physics.simulator import Choreographer, mold_solid_m, selected_actions, simulate
+from pipeline.physics.choreography import Choreographer, selected_actions
+from pipeline.physics.simulator import ActionError, SimulationDiverged, mold_solid_m, simulate
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +24,12 @@ def case():
 
 @pytest.fixture(scope="module")
 def result(case):
+    """The whole two-ply simulation (80 s of process), shared by the tests marked slow below."""
     cell, plies, assignment, plan, mold = case
     return simulate(plan, assignment, plies, cell, mold, unit_s=cell.spec.step_seconds)
 
 
+@pytest.mark.slow
 def test_both_plies_land_where_the_plybook_puts_them(result):
     outcomes = {p.name: p for p in result.plies}
     assert list(outcomes) == ["S1", "T1"]
@@ -38,6 +42,7 @@ def test_both_plies_land_where_the_plybook_puts_them(result):
         assert ply.particles > 10
 
 
+@pytest.mark.slow
 def test_team_ply_sags_between_its_grippers_and_the_held_strip_does_not(result):
     outcomes = {p.name: p for p in result.plies}
     # the 1000 × 100 strip lies wholly under its 1800 × 120 bar: nothing hangs
@@ -48,6 +53,7 @@ def test_team_ply_sags_between_its_grippers_and_the_held_strip_does_not(result):
     assert outcomes["T1"].max_gripper_load_N > 0.5 * 9.81 * 0.3 * 0.96 / 2  # each bar carries about half the weight
 
 
+@pytest.mark.slow
 def test_plan_fits_its_slots_and_nothing_collides(result):
     assert result.overruns == []
     assert result.collisions == []
@@ -114,3 +120,17 @@ def test_kinematic_slots_cover_the_motions_the_robots_make(case):
                      if played.start_s - 1e-9 <= p.t0_s < played.end_s - 1e-9)
         assert played.action.duration - 0.01 < motion <= played.action.duration + 1e-9, played.action.id
     assert choreo.end_s == pytest.approx(outcome.makespan)
+
+
+def test_simulation_failures_are_infeasible_with_one_line_naming_the_ply(case):
+    _, _, _, plan, _ = case
+    diverged = SimulationDiverged("T1", 12.345)
+    assert isinstance(diverged, Infeasible) and diverged.exit_code == 3
+    assert (diverged.ply, diverged.time_s) == ("T1", 12.345)
+    assert diverged.line() == "ply 'T1': simulation diverged at t = 12.35 s"
+    pick = plan.actions[0]
+    failed = ActionError(pick, "no IK at the drop")
+    assert isinstance(failed, Infeasible) and failed.exit_code == 3
+    assert (failed.action, failed.ply, failed.fault) == (pick, "S1", "no IK at the drop")
+    assert failed.line() == "ply 'S1': action a0: no IK at the drop"
+
