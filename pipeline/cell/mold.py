@@ -60,45 +60,6 @@ class Mold:
     t_range: tuple[float, float]
     thickness_mm: float
 
-    # ------------------------------------------------------------------ the surface's fields
-
-    @property
-    def kind(self) -> Literal["plane", "cylinder"]:
-        return self.surface_C.kind
-
-    @property
-    def point_C(self) -> np.ndarray:
-        """(3,) plane: the point at s = t = 0; cylinder: the axis point at t = 0."""
-        return self.surface_C.origin
-
-    @property
-    def first_C(self) -> np.ndarray:
-        """(3,) plane: the s direction; cylinder: the radial direction (axis → surface) at s = 0."""
-        return self.surface_C.first
-
-    @property
-    def second_C(self) -> np.ndarray:
-        """(3,) the t direction (plane: ``normal × first``; cylinder: the axis)."""
-        return self.surface_C.second
-
-    @property
-    def normal_C(self) -> Optional[np.ndarray]:
-        """(3,) a plane's normal toward the plies; None for a cylinder (see :meth:`normals`)."""
-        return self.surface_C.normal
-
-    @property
-    def axis_C(self) -> Optional[np.ndarray]:
-        """(3,) a cylinder's axis; None for a plane."""
-        return self.surface_C.axis
-
-    @property
-    def radius_mm(self) -> Optional[float]:
-        return self.surface_C.radius
-
-    @property
-    def concave(self) -> Optional[bool]:
-        return self.surface_C.concave
-
     # ------------------------------------------------------------------ geometry
 
     def surface_points(self, st: np.ndarray) -> np.ndarray:
@@ -117,7 +78,7 @@ class Mold:
         """
         s0, s1 = self.s_range
         t0, t1 = self.t_range
-        ns = 2 if self.kind == "plane" else max(2, int(np.ceil((s1 - s0) / max_edge_mm)) + 1)
+        ns = 2 if self.surface_C.kind == "plane" else max(2, int(np.ceil((s1 - s0) / max_edge_mm)) + 1)
         nt = 2
         s, t = np.meshgrid(np.linspace(s0, s1, ns), np.linspace(t0, t1, nt), indexing="ij")
         st = np.column_stack([s.ravel(), t.ravel()])

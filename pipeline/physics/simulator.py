@@ -31,7 +31,6 @@ from pipeline.cell.mold import Mold
 from pipeline.cell.motion import MOLD_MESH_EDGE_MM, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible
-from pipeline.geometry.surface import Surface
 from pipeline.physics.choreography import ActionError, Choreographer, Choreography, selected_actions
 from pipeline.physics.colliders import LaidStack, PlaneBox, SurfaceCollider
 from pipeline.physics.plies import SETTLE_MAX_S, PlyState, make_ply_state
@@ -58,18 +57,9 @@ class SimulationDiverged(Infeasible):
 # --------------------------------------------------------------------------- the mold, for the physics
 
 
-def mold_surface_C_mm(mold: Mold) -> Surface:
-    """The mold's tool surface, cell frame C, mm, built from the `Mold`'s fields (whose (s, t) are
-    the `Surface` conventions); once `Mold` holds its `Surface` this is ``mold.surface``."""
-    return Surface(mold.kind, origin=np.asarray(mold.point_C, float), first=np.asarray(mold.first_C, float),
-                   second=np.asarray(mold.second_C, float),
-                   normal=None if mold.normal_C is None else np.asarray(mold.normal_C, float),
-                   radius=mold.radius_mm, concave=None if mold.concave is None else bool(mold.concave))
-
-
 def mold_collider(mold: Mold) -> SurfaceCollider:
     """The fabric collider of the mold's surface (metres), over the same (s, t) extent as its solid."""
-    return SurfaceCollider(mold_surface_C_mm(mold).scaled(0.001), np.asarray(mold.s_range, float) / 1000.0,
+    return SurfaceCollider(mold.surface_C.scaled(0.001), np.asarray(mold.s_range, float) / 1000.0,
                            np.asarray(mold.t_range, float) / 1000.0)
 
 

@@ -34,16 +34,16 @@ def test_auto_placement_puts_axis_along_x_normal_up_centre_on_spot(tool):
     top = mold.normals(centre[None, :])[0]
     assert top[2] > 0.999
     if tool == "cylinder":
-        assert mold.axis_C is not None and abs(mold.axis_C[0]) > 0.999
-        assert mold.point_C[2] > centre[2] + RADIUS * 0.9
+        assert mold.surface_C.axis is not None and abs(mold.surface_C.axis[0]) > 0.999
+        assert mold.surface_C.origin[2] > centre[2] + RADIUS * 0.9
 
 
 def test_mold_surface_holds_every_ply_node_and_reaches_past_them_by_the_margin():
     plies = make_plies([rectangle(1400, 2000)])
     mold = place_mold(plies, SPEC)
     nodes = cell_nodes(plies, mold)
-    offset = nodes - mold.point_C
-    radial = offset - np.outer(offset @ mold.axis_C, mold.axis_C)
+    offset = nodes - mold.surface_C.origin
+    radial = offset - np.outer(offset @ mold.surface_C.axis, mold.surface_C.axis)
     assert np.allclose(np.linalg.norm(radial, axis=1), RADIUS, atol=1e-6)
     assert mold.s_range[1] - mold.s_range[0] == pytest.approx(1400 + 2 * 300, abs=1e-6)
     assert mold.t_range[1] - mold.t_range[0] == pytest.approx(2000 + 2 * 300, abs=1e-6)
@@ -89,7 +89,7 @@ def test_a_mold_info_without_a_part_pose_puts_the_part_at_the_cell_origin():
     mold = place_mold(make_plies([rectangle(600, 900)]), SPEC)
     again = Mold.from_info(MoldInfo(**mold.info()), None)
     assert np.array_equal(again.X_CP, np.eye(4))
-    assert np.allclose(again.point_C, mold.point_C)  # the surface is stored in the cell frame
+    assert np.allclose(again.surface_C.origin, mold.surface_C.origin)  # the surface is stored in the cell frame
 
 
 def test_part_pose_mm_is_the_recorded_pose():
@@ -118,15 +118,14 @@ def test_the_mold_surface_is_the_tool_surface_moved_into_the_cell(tool):
     assert np.allclose(mold.surface_C.heights(points_C + 5.0 * normals_C), 5.0)
     # every ply node lies on the surface (height 0)
     assert np.allclose(mold.surface_C.heights(cell_nodes(plies, mold)), 0.0, atol=1e-6)
-    # the artifact's names read the surface's fields
-    assert mold.kind == mold.surface_C.kind == tool
-    assert np.array_equal(mold.point_C, mold.surface_C.origin) and np.array_equal(mold.first_C, mold.surface_C.first)
+    # the placed surface keeps the part's kind and side
+    assert mold.surface_C.kind == tool
     if tool == "cylinder":
-        assert mold.normal_C is None and mold.radius_mm == RADIUS and mold.concave is True
-        assert np.array_equal(mold.axis_C, mold.surface_C.second)
+        assert mold.surface_C.normal is None and mold.surface_C.radius == RADIUS and mold.surface_C.concave is True
+        assert np.array_equal(mold.surface_C.axis, mold.surface_C.second)
     else:
-        assert mold.axis_C is None and mold.radius_mm is None
-        assert np.allclose(mold.normal_C, normals_C[0])
+        assert mold.surface_C.axis is None and mold.surface_C.radius is None
+        assert np.allclose(mold.surface_C.normal, normals_C[0])
 
 
 def test_the_solid_reaches_the_thickness_behind_the_surface():

@@ -109,7 +109,7 @@ def test_mold_collider_lies_on_the_mold_solid_top(world):
 
 def test_frame_draws_a_cloth_in_front_of_the_mold_and_writes_decodable_h264(world, tmp_path: Path):
     cell, mold, scene = world
-    cam = vid.camera(cell, "mold", mold.point_C / 1000.0 + [0, 0, -2.2])
+    cam = vid.camera(cell, "mold", mold.surface_C.origin / 1000.0 + [0, 0, -2.2])
     image, depth = scene.render(cam.view, cam.projection, vid.WIDTH, vid.HEIGHT, cam.near_m, cam.far_m)
     assert image.shape == (vid.HEIGHT, vid.WIDTH, 3) and np.isfinite(depth).any()
     surface = mold_collider(mold).surface
