@@ -23,6 +23,19 @@ def signed_areas_2d(nodes_2d: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 
 
+def triangle_areas(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Unsigned areas (m,) of triangles (m, 3) over nodes (n, 2) or (n, 3), in the nodes' unit squared."""
+    if nodes.shape[1] == 2:
+        return np.abs(signed_areas_2d(nodes, triangles))
+    return 0.5 * np.linalg.norm(triangle_vectors(nodes, triangles), axis=1)
+
+
+def longest_edges(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Length (m,) of each triangle's longest edge; triangles (m, 3) over nodes (n, d)."""
+    corners = nodes[triangles]                                              # (m, 3, d)
+    return np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
+
+
 def mesh_centroid(nodes_3d: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Area-weighted centroid (3,) mm of a triangle mesh."""
     weights = np.linalg.norm(triangle_vectors(nodes_3d, triangles), axis=1)

@@ -1,13 +1,17 @@
 """Raw plies (``pipeline.plybook.reader``) → the measured records of plies.json.
 
-Owns the measurement of each ply (area and perimeter from its geometry, the minimum
-rectangle of its flat pattern, its curvature class), the cross-checks of the file's own
-attributes against them (warnings, never refusals), and the tool surface fitted through
-all plies. Hands on ``artifacts.Ply`` and ``artifacts.ToolSurface``; knows no files.
+Owns the repair of each ply's meshes as exported (:func:`repair_ply`, through
+``geometry.repair``: one warning per ply that needed it), the measurement of each ply
+(area and perimeter from its geometry, the minimum rectangle of its flat pattern, its
+curvature class), the cross-checks of the file's own attributes against them (warnings,
+never refusals), and the tool surface fitted through all plies. Hands on repaired
+``RawPly``, ``artifacts.Ply`` and ``artifacts.ToolSurface``; knows no files beyond naming
+the plybook in its messages.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +23,7 @@ from pipeline.geometry.measure import (
     area_attribute_m2, mesh_area_mm2, mesh_centroid, polyline_length_mm, signed_areas_2d, top_normals,
 )
 from pipeline.geometry.rectangle import min_area_rectangle
+from pipeline.geometry.repair import repair_mesh
 from pipeline.geometry.surface import fit_tool_surface
 from pipeline.plybook.reader import RawPly
 
@@ -28,6 +33,20 @@ CG_TOLERANCE = 0.02    # warn when the CG attribute is further than this share o
 
 def _rounded(array: np.ndarray, digits: int = 4) -> list:
     return np.round(np.asarray(array, dtype=float), digits).tolist()
+
+
+def repair_ply(raw: RawPly, file: Path, warnings: list[str]) -> RawPly:
+    """``raw`` with its meshes repaired of what is only numerical (slivers, duplicate nodes:
+    ``geometry.repair``), and one warning saying what was done; ``raw`` itself when nothing was.
+    BadInput when no triangle of real area is left."""
+    fixed = repair_mesh(raw.nodes_2d, raw.nodes_3d, raw.triangles)
+    if not len(fixed.triangles):
+        raise BadInput(f"the meshes have no triangle of real area (all {len(raw.triangles)} are slivers)",
+                       file=file, ply=raw.name)
+    if not fixed.changed:
+        return raw
+    warnings.append(f"ply {raw.name!r}: mesh repaired: {fixed.summary()}")
+    return replace(raw, nodes_2d=fixed.nodes_2d, nodes_3d=fixed.nodes_3d, triangles=fixed.triangles)
 
 
 def measure_ply(raw: RawPly, file: Path, warnings: list[str]) -> Ply:

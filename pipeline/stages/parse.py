@@ -1,7 +1,7 @@
 """Stage 1, parse: plybook → plies.json, dependencies.json, hasse.svg.
 
 Read the plybook (hardened, ``pipeline.plybook.reader``), resolve its materials
-(``pipeline.plybook.materials``), measure each ply and fit the tool surface
+(``pipeline.plybook.materials``), repair and measure each ply and fit the tool surface
 (``pipeline.plybook.records``), find overlaps on the unrolled surface
 (``pipeline.geometry.overlap``) and derive the placement order (``pipeline.ordering``).
 """
@@ -21,7 +21,7 @@ from pipeline.geometry.surface import unroll
 from pipeline.ordering import placement_order
 from pipeline.plybook.materials import layered, load_library, resolve_materials
 from pipeline.plybook.reader import read_plybook
-from pipeline.plybook.records import measure_ply, tool_surface
+from pipeline.plybook.records import measure_ply, repair_ply, tool_surface
 from pipeline.progress import ProgressFn, progress_or_silent
 from pipeline.report.hasse import hasse_svg
 from pipeline.runfiles import input_ref, staged_outputs
@@ -54,11 +54,12 @@ def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
             used.setdefault(ply.material, ply.name)
         resolved, warnings = resolve_materials(used, raw.materials, layered(*map(load_library, libraries)), plybook)
         fabrics = [MaterialProps(**props) for props in resolved]
-        plies = []
+        plies, repaired = [], []
         for k, ply in enumerate(raw.plies):
-            plies.append(measure_ply(ply, plybook, warnings))
+            repaired.append(repair_ply(ply, plybook, warnings))
+            plies.append(measure_ply(repaired[-1], plybook, warnings))
             progress("plies measured", k + 1, len(raw.plies))
-        tool = tool_surface(raw.plies)
+        tool = tool_surface(repaired)
         overlaps = overlap_areas([unroll(p.contour_3d, tool) for p in raw.plies], progress=progress)
         order = placement_order(overlaps.overlap)
 

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from pipeline.geometry.measure import (
-    area_attribute_m2, mesh_area_mm2, polyline_length_mm, signed_areas_2d, top_normals,
+    area_attribute_m2, longest_edges, mesh_area_mm2, polyline_length_mm, signed_areas_2d, top_normals,
+    triangle_areas,
 )
 from pipeline.geometry.rectangle import min_area_rectangle
 
@@ -80,3 +81,12 @@ def test_top_normals_follow_the_flat_winding():
 @pytest.mark.parametrize("written,expected", [(1.01885, 1.01885), (1018850.0, 1.01885), (458512.2, 0.4585122)])
 def test_area_attribute_unit_is_guessed_from_the_geometry(written, expected):
     assert area_attribute_m2(written, expected * 1.01) == pytest.approx(expected)
+
+
+def test_triangle_areas_and_edges_in_2d_and_3d():
+    flat = np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]])
+    triangles = np.array([[0, 1, 2], [0, 2, 1]])
+    np.testing.assert_allclose(triangle_areas(flat, triangles), [6.0, 6.0])
+    np.testing.assert_allclose(triangle_areas(np.column_stack([flat, [0, 0, 7]]), triangles[:1]),
+                               [0.5 * np.linalg.norm(np.cross([4, 0, 0], [0, 3, 7]))])
+    np.testing.assert_allclose(longest_edges(flat, triangles), [5.0, 5.0])

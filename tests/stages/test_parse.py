@@ -11,10 +11,15 @@ import shapely
 from lxml import etree
 
 from factories.shapes import make_samples
-from factories.plybooks import dialect_b, two_plies, write
+from factories.plybooks import (
+    TinyPly, cylinder_surface, dialect_b, grid_ply, plane_surface, two_plies, write,
+)
 
 from pipeline.artifacts import DependenciesArtifact, PliesArtifact
 from pipeline.errors import BadInput
+from pipeline.geometry.mapping import map_flat_to_form
+from pipeline.geometry.measure import signed_areas_2d
+from pipeline.plybook.reader import read_plybook
 from pipeline.runfiles import load_artifact
 from pipeline.stages import parse
 
@@ -216,3 +221,101 @@ def test_folded_flat_pattern_is_a_warning(tmp_path):
     node.set("Y", repr(y + 500.0))
     plies, _ = parse.run(write(tmp_path, root), tmp_path / "run")
     assert any("'B'" in w and "folds over" in w for w in plies.warnings)
+
+
+# --------------------------------------------------------------------------- meshes as exported
+
+
+def densified_ply(name: str, surface=plane_surface, width=300.0, length=400.0, nu=5, nv=4, extra=3,
+                  noise=0.004, decimals=2, flat_angle_deg=17.0, seed=3) -> TinyPly:
+    """A ``grid_ply`` whose first edge (x = -length/2) an exporter densified with ``extra`` nearly
+    collinear points per cell (off the line by up to ``noise`` mm), fanned into slivers, and
+    whose coordinates (the flat pattern turned by ``flat_angle_deg``) it rounded to ``decimals``:
+    (nu - 1) · extra slivers and as many nodes that only they use."""
+    rng = np.random.default_rng(seed)
+    s = np.linspace(-width / 2, width / 2, nu)
+    x = np.linspace(-length / 2, length / 2, nv)
+    ss, xx = np.meshgrid(s, x)
+    sx = [tuple(p) for p in np.column_stack([ss.ravel(), xx.ravel()])]
+    ids = np.arange(nu * nv).reshape(nv, nu)
+    triangles, bottom = [], []
+    for r in range(nv - 1):
+        for c in range(nu - 1):
+            a, b, cc, d = ids[r, c], ids[r, c + 1], ids[r + 1, c + 1], ids[r + 1, c]
+            triangles += [[a, b, cc], [a, cc, d]]
+    for c in range(nu - 1):
+        chain = [ids[0, c]]
+        for k in range(1, extra + 1):
+            sx.append((s[c] + (s[c + 1] - s[c]) * k / (extra + 1), x[0] + rng.uniform(-noise, noise)))
+            chain.append(len(sx) - 1)
+        bottom += chain
+        triangles += [[p, q, ids[0, c + 1]] for p, q in zip(chain[:-1], chain[1:])]
+    boundary = np.concatenate([bottom, ids[:, -1], ids[-1, -2::-1], ids[-2:0:-1, 0]])
+    sx = np.asarray(sx)
+    turn = np.radians(flat_angle_deg)
+    rotation = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+    return TinyPly(name, np.round(sx @ rotation.T, decimals), np.round(surface(sx[:, 0], sx[:, 1]), decimals),
+                   np.asarray(triangles), boundary)
+
+
+@pytest.mark.parametrize("surface", [plane_surface, cylinder_surface(1800.0)], ids=["plane", "cylinder"])
+def test_rounded_densified_edges_are_repaired_not_folds(tmp_path, surface):
+    path = write(tmp_path, dialect_b([densified_ply("P7", surface), grid_ply("P8", 300, 400, surface=surface)]))
+    raw = read_plybook(path).plies[0]
+    signed = signed_areas_2d(raw.nodes_2d, raw.triangles)
+    assert (signed < 0).sum() >= 2 and (signed > 0).sum() > 24     # as exported: slivers turned either way
+    plies, _ = parse.run(path, tmp_path / "run")
+    assert plies.warnings == ["ply 'P7': mesh repaired: 12 sliver triangles dropped, 12 unused nodes dropped"]
+    ply = plies.plies[0]
+    nodes_2d, nodes_3d, triangles = (np.asarray(a) for a in (ply.mesh.nodes_2d, ply.mesh.nodes_3d, ply.mesh.triangles))
+    assert len(nodes_2d) == len(nodes_3d) == 20 and triangles.shape == (24, 3)
+    assert (signed_areas_2d(nodes_2d, triangles) > 0).all()
+    assert len(ply.contour_2d) == len(raw.contour_2d) == 26                 # the contour is the file's
+    # measures come out as for the clean grid
+    assert ply.area_m2 == pytest.approx(0.12, rel=1e-4)
+    assert ply.perimeter_mm == pytest.approx(1400.0, rel=1e-4)
+    np.testing.assert_allclose(ply.min_rect_2d.size, [400.0, 300.0], atol=0.05)
+    assert ply.area_m2 == pytest.approx(plies.plies[1].area_m2, rel=1e-4)
+    # what later stages do with it: every contour point maps into the form, near its 3-D twin (on a
+    # cylinder the dropped points of the hoop edge lie off its chords by up to their sagitta, 0.4 mm)
+    mapped = map_flat_to_form(nodes_2d, nodes_3d, triangles, np.asarray(ply.contour_2d))
+    sagitta = 75.0 ** 2 / (8 * 1800.0) if ply.curvature.class_ == "single" else 0.0
+    assert np.linalg.norm(mapped - np.asarray(ply.contour_3d), axis=1).max() < sagitta + 0.05
+
+
+def test_a_real_fold_still_folds_over_among_slivers(tmp_path):
+    ply = densified_ply("P7")
+    clean = ply.nodes_2d[:20].copy()
+    clean[6] += [150.0, 0.0]                                                  # an interior node, pulled over
+    folds = int((signed_areas_2d(clean, np.asarray(grid_ply("G", 300, 400).triangles)) < 0).sum())
+    assert folds > 0
+    root = dialect_b([ply])
+    node = root.find(".//Ply[@NAME='P7']/Mesh_2D")[6]
+    node.set("X", repr(float(node.get("X")) + 150.0))
+    plies, _ = parse.run(write(tmp_path, root), tmp_path / "run")
+    assert plies.warnings[0] == "ply 'P7': mesh repaired: 12 sliver triangles dropped, 12 unused nodes dropped"
+    assert f"ply 'P7': the flat pattern folds over: {folds} of 24 Mesh_2D triangles" in plies.warnings[1]
+
+
+def test_duplicate_nodes_are_merged(tmp_path):
+    ply = grid_ply("D", 300, 400)
+    n = len(ply.nodes_2d)
+    users = np.flatnonzero((ply.triangles == 6).any(axis=1))[::2]           # half of node 6's triangles ...
+    triangles = ply.triangles.copy()
+    triangles[users] = np.where(triangles[users] == 6, n, triangles[users])   # ... name its copy, node n
+    doubled = TinyPly("D", np.vstack([ply.nodes_2d, ply.nodes_2d[6]]), np.vstack([ply.nodes_3d, ply.nodes_3d[6]]),
+                      triangles, ply.boundary)
+    plies, _ = parse.run(write(tmp_path, dialect_b([doubled])), tmp_path / "run")
+    assert plies.warnings == ["ply 'D': mesh repaired: 1 duplicate node merged"]
+    mesh = plies.plies[0].mesh
+    assert len(mesh.nodes_2d) == len(mesh.nodes_3d) == n
+    assert mesh.triangles == ply.triangles.tolist()
+
+
+def test_every_triangle_a_sliver_is_refused(tmp_path):
+    root = dialect_b([grid_ply("Flat", 300, 400)])
+    for node in root.find(".//Mesh_2D"):                                      # the flat mesh squashed to a line
+        node.set("Y", "0")
+    with pytest.raises(BadInput, match="no triangle of real area") as info:
+        parse.run(write(tmp_path, root), tmp_path / "run")
+    assert info.value.ply == "Flat"
