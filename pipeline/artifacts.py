@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from pipeline import __version__
 from pipeline.errors import BadInput, NotFound
+from pipeline.geometry.measure import upward
 from pipeline.geometry.pose import apply, pose, rotation_z
 
 ApproachName = Literal["traditional", "simple", "parallel", "temporal", "optimal"]
@@ -131,6 +132,24 @@ class Ply(Strict):
     area_attribute_m2: Optional[float] = None
 
 
+SideName = Literal["inside", "outside", "up", "down"]
+SIDES: dict[str, tuple[str, str]] = {"cylinder": ("inside", "outside"), "plane": ("up", "down")}
+"""The names of the plies' side per tool kind: a cylinder's inside (concave) or outside; a
+plane's up (its normal toward part +Z; see ``geometry.measure.upward``) or down."""
+SideSource = Literal["flat_pattern", "mesh_3d_winding", "draping_dir"]
+
+
+class SideEvidence(Strict):
+    """What one source of a plybook says about the plies' side (``pipeline.plybook.side``)."""
+
+    says: Optional[SideName] = Field(None, description="flat_pattern, draping_dir: the side most plies' evidence "
+                                     "puts the plies on; mesh_3d_winding: the side most plies' Mesh_3D normals "
+                                     "point to; None: no ply gives this source")
+    plies: int = Field(0, ge=0, description="how many plies give this source")
+    odd_plies: list[str] = Field(default_factory=list, description="plies whose evidence says the other side")
+    detail: str = ""
+
+
 class ToolSurface(Strict):
     """The tool (mold) surface fitted through all plies' 3-D meshes, part frame."""
 
@@ -142,6 +161,27 @@ class ToolSurface(Strict):
     concave: Optional[bool] = Field(None, description="cylinder: plies lie on the inside (True) or outside")
     bounds_min: Vec3
     bounds_max: Vec3
+    side: Optional[SideName] = Field(None, description="the plies' side: cylinder inside | outside, plane up | down "
+                                     "(None in files made before it was recorded)")
+    side_stated: bool = Field(False, description="the side was stated (parse's side option), not decided")
+    side_sources: list[SideSource] = Field(default_factory=list, description="the sources the side was decided "
+                                           "from, all of them agreeing; empty when stated")
+    side_evidence: dict[SideSource, SideEvidence] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _side_consistent(self):
+        if self.side is None:
+            return self
+        if self.side not in SIDES[self.kind]:
+            raise ValueError(f"side {self.side!r} is not a side of a {self.kind}: {' or '.join(SIDES[self.kind])}")
+        if self.kind == "cylinder" and self.concave != (self.side == "inside"):
+            raise ValueError(f"side {self.side!r} contradicts concave={self.concave}")
+        if self.kind == "plane" and self.normal is not None:
+            if (float(np.dot(upward(self.normal), self.normal)) > 0) != (self.side == "up"):
+                raise ValueError(f"side {self.side!r} contradicts the normal {self.normal}")
+        if not self.side_stated and not self.side_sources:
+            raise ValueError("a side that was not stated names the sources it was decided from")
+        return self
 
 
 class PliesArtifact(Artifact):

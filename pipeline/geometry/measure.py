@@ -36,6 +36,17 @@ def longest_edges(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
 
 
+def upward(normal: np.ndarray) -> np.ndarray:
+    """The unit normal (3,) of a plane that points "up": toward +Z of its frame; for a plane
+    that (nearly, |n_z| < 1e-3) contains the Z direction toward +Y, then +X. The plane's side
+    names ``up`` and ``down`` refer to it."""
+    normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    for k in (2, 1, 0):
+        if abs(normal[k]) >= 1e-3:
+            return normal if normal[k] > 0 else -normal
+    return normal
+
+
 def mesh_centroid(nodes_3d: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Area-weighted centroid (3,) mm of a triangle mesh."""
     weights = np.linalg.norm(triangle_vectors(nodes_3d, triangles), axis=1)

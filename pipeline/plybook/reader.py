@@ -75,6 +75,7 @@ class RawPly:
     cg_mm: Optional[np.ndarray] = None
     surface: Optional[str] = None
     rosette: Optional[str] = None
+    draping_dir: Optional[str] = None            # POSITIVE | NEGATIVE: the ply's, else its Plies_Group's
 
 
 @dataclass
@@ -328,6 +329,20 @@ def _inline_meshes(ply: etree._Element, ctx: _Context, to_mm: float):
     return nodes_2d_any[where], nodes_3d, triangles
 
 
+DRAPING = {"positive": "POSITIVE", "negative": "NEGATIVE"}
+
+
+def _draping(ply_value: Optional[str], group_value: Optional[str], ctx: _Context) -> Optional[str]:
+    """DRAPING_DIR of a ply (else of its group) as POSITIVE or NEGATIVE; None when neither gives one."""
+    for value, where in ((ply_value, "DRAPING_DIR"), (group_value, "its Plies_Group's DRAPING_DIR")):
+        if value is not None and value.strip():
+            key = value.strip().strip('"').lower()
+            if key not in DRAPING:
+                raise ctx.fail(f"{where} {value!r} is neither POSITIVE nor NEGATIVE")
+            return DRAPING[key]
+    return None
+
+
 def _check_contour_2d(contour: np.ndarray, ctx: _Context) -> None:
     ring = shapely.LinearRing(contour)
     if not ring.is_simple or not shapely.Polygon(contour).is_valid:
@@ -440,5 +455,6 @@ def read_plybook(path: Path, collada_loader=None) -> RawPlybook:
             perimeter_attribute_mm=(lambda p: None if p is None else p * to_mm)(ctx.number(attrs.get("PERIMETER"), "PERIMETER")),
             cg_mm=None if None in cg else np.asarray(cg) * to_mm,
             surface=_attr(attrs, "surface"), rosette=_attr(attrs, "rosette"),
+            draping_dir=_draping(attrs.get("DRAPING_DIR"), None if group_el is None else group_el.get("DRAPING_DIR"), ctx),
         ))
     return RawPlybook(path=path, part=part, length_to_mm=to_mm, materials=materials, plies=plies, files_read=files_read)

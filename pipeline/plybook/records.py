@@ -4,15 +4,16 @@ Owns the repair of each ply's meshes as exported (:func:`repair_ply`, through
 ``geometry.repair``: one warning per ply that needed it), the measurement of each ply
 (area and perimeter from its geometry, the minimum rectangle of its flat pattern, its
 curvature class), the cross-checks of the file's own attributes against them (warnings,
-never refusals), and the tool surface fitted through all plies. Hands on repaired
-``RawPly``, ``artifacts.Ply`` and ``artifacts.ToolSurface``; knows no files beyond naming
-the plybook in its messages.
+never refusals), and the tool surface fitted through all plies with the plies' side and
+its evidence (``plybook.side``). Hands on repaired ``RawPly``, ``artifacts.Ply`` and
+``artifacts.ToolSurface``; knows no files beyond naming the plybook in its messages.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -20,12 +21,13 @@ from pipeline.artifacts import Curvature, Mesh, MinRect, Ply, ToolSurface
 from pipeline.errors import BadInput
 from pipeline.geometry.fit import classify_curvature
 from pipeline.geometry.measure import (
-    area_attribute_m2, mesh_area_mm2, mesh_centroid, polyline_length_mm, signed_areas_2d, top_normals,
+    area_attribute_m2, mesh_area_mm2, mesh_centroid, polyline_length_mm, signed_areas_2d, top_normals, upward,
 )
 from pipeline.geometry.rectangle import min_area_rectangle
 from pipeline.geometry.repair import repair_mesh
 from pipeline.geometry.surface import fit_tool_surface
 from pipeline.plybook.reader import RawPly
+from pipeline.plybook.side import decide_side
 
 AREA_TOLERANCE = 0.03  # warn when the AREA (PERIMETER) attribute is further off the mesh's (contour's)
 CG_TOLERANCE = 0.02    # warn when the CG attribute is further than this share of the ply's diagonal
@@ -102,15 +104,31 @@ def measure_ply(raw: RawPly, file: Path, warnings: list[str]) -> Ply:
 
 
 
-def tool_surface(raw_plies: list[RawPly]) -> ToolSurface:
-    """The plane or cylinder through every ply's 3-D mesh, on the plies' side (part frame, mm)."""
+def tool_surface(raw_plies: list[RawPly], file: Optional[Path] = None, side: Optional[str] = None,
+                 warnings: Optional[list[str]] = None) -> ToolSurface:
+    """The plane or cylinder through every (repaired) ply's 3-D mesh, on the plies' side (part
+    frame, mm), with the evidence that side was decided from (``plybook.side``).
+
+    ``side``: the side stated by the user (``artifacts.SIDES``), deciding over the evidence;
+    evidence against it adds to ``warnings``. BadInput when the evidence disagrees and no
+    side is stated. (The fit's own guess of the side, from the top normals alone, gives way
+    to this decision.)"""
     nodes = np.vstack([p.nodes_3d for p in raw_plies])
     ups = np.vstack([np.repeat(top_normals(p.nodes_2d, p.nodes_3d, p.triangles), 3, axis=0) for p in raw_plies])
     corners = np.vstack([p.nodes_3d[p.triangles].reshape(-1, 3) for p in raw_plies])
     fit = fit_tool_surface(corners, ups)
-    return ToolSurface(kind=fit.kind, point=_rounded(fit.point, 3),
-                       normal=None if fit.normal is None else _rounded(fit.normal, 6),
+    decision = decide_side(raw_plies, fit, side, file)
+    if warnings is not None:
+        warnings.extend(decision.warnings)
+    normal = None
+    if fit.kind == "plane":     # rounded first, so that the recorded normal is up or down as recorded
+        written = np.round(fit.normal, 6)
+        flip = (float(upward(written) @ written) > 0) != (decision.side == "up")
+        normal = (-written if flip else written).tolist()
+    return ToolSurface(kind=fit.kind, point=_rounded(fit.point, 3), normal=normal,
                        axis=None if fit.axis is None else _rounded(fit.axis, 6),
                        radius_mm=None if fit.radius_mm is None else round(fit.radius_mm, 3),
-                       concave=fit.concave, bounds_min=_rounded(nodes.min(axis=0), 3),
-                       bounds_max=_rounded(nodes.max(axis=0), 3))
+                       concave=None if fit.kind == "plane" else decision.side == "inside",
+                       bounds_min=_rounded(nodes.min(axis=0), 3), bounds_max=_rounded(nodes.max(axis=0), 3),
+                       side=decision.side, side_stated=decision.stated, side_sources=decision.sources,
+                       side_evidence=decision.evidence)

@@ -1,8 +1,8 @@
 """Stage 1, parse: plybook → plies.json, dependencies.json, hasse.svg.
 
 Read the plybook (hardened, ``pipeline.plybook.reader``), resolve its materials
-(``pipeline.plybook.materials``), repair and measure each ply and fit the tool surface
-(``pipeline.plybook.records``), find overlaps on the unrolled surface
+(``pipeline.plybook.materials``), repair and measure each ply and fit the tool surface on
+the plies' side (``pipeline.plybook.records``), find overlaps on the unrolled surface
 (``pipeline.geometry.overlap``) and derive the placement order (``pipeline.ordering``).
 """
 
@@ -14,7 +14,7 @@ from typing import Optional
 import numpy as np
 
 from pipeline import resources
-from pipeline.artifacts import DependenciesArtifact, MaterialProps, PliesArtifact, Producer
+from pipeline.artifacts import SIDES, DependenciesArtifact, MaterialProps, PliesArtifact, Producer
 from pipeline.errors import BadInput
 from pipeline.geometry.overlap import overlap_areas
 from pipeline.geometry.surface import unroll
@@ -31,19 +31,25 @@ def _name(path: Path) -> str:
     return resources.bundled_name(Path(path)) or str(Path(path).resolve())
 
 
-def params(plybook: Path, materials: Optional[Path] = None) -> dict:
+def params(plybook: Path, materials: Optional[Path] = None, side: Optional[str] = None) -> dict:
     """The options plies.json and dependencies.json record (``layup run`` compares them to skip)."""
-    return {"plybook": _name(plybook), "materials": None if materials is None else _name(materials)}
+    return {"plybook": _name(plybook), "materials": None if materials is None else _name(materials), "side": side}
 
 
 def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
-        materials: Optional[Path] = None) -> tuple[PliesArtifact, DependenciesArtifact]:
+        materials: Optional[Path] = None, side: Optional[str] = None) -> tuple[PliesArtifact, DependenciesArtifact]:
     """Parse ``plybook`` into ``run_dir``: plies.json, dependencies.json, hasse.svg (all or none).
 
     ``materials``: a user's material library (the schema of data/materials.json) whose entries
-    win over the bundled library's."""
+    win over the bundled library's. ``side``: the plies' side of the tool, stated: ``inside``
+    or ``outside`` a cylinder, ``up`` or ``down`` of a plane (``artifacts.SIDES``); it decides
+    where the plybook's own evidence disagrees (or contradicts it, with a warning). None:
+    decided from the evidence (``pipeline.plybook.side``), refused as ambiguous if it disagrees."""
     progress = progress_or_silent(progress)
     plybook, run_dir = Path(plybook), Path(run_dir)
+    names = [name for pair in SIDES.values() for name in pair]
+    if side is not None and side not in names:
+        raise BadInput(f"side {side!r} is none of {', '.join(names)}")
     if not plybook.is_file():
         raise BadInput("plybook not found", file=plybook)
     libraries = ([Path(materials)] if materials is not None else []) + [resources.material_library()]
@@ -59,13 +65,13 @@ def run(plybook: Path, run_dir: Path, progress: Optional[ProgressFn] = None,
             repaired.append(repair_ply(ply, plybook, warnings))
             plies.append(measure_ply(repaired[-1], plybook, warnings))
             progress("plies measured", k + 1, len(raw.plies))
-        tool = tool_surface(repaired)
+        tool = tool_surface(repaired, plybook, side, warnings)
         overlaps = overlap_areas([unroll(p.contour_3d, tool) for p in raw.plies], progress=progress)
         order = placement_order(overlaps.overlap)
 
         files = [plybook, *libraries, *dict.fromkeys(raw.files_read)]
         inputs = [input_ref(path, run_dir) for path in files]
-        recorded = params(plybook, materials)
+        recorded = params(plybook, materials, side)
         plies_artifact = PliesArtifact(
             producer=Producer(stage="parse"), inputs=inputs, params=recorded, part=raw.part,
             plybook=recorded["plybook"], materials=fabrics, tool_surface=tool, plies=plies, warnings=warnings,

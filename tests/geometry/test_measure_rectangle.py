@@ -11,7 +11,7 @@ from scipy.spatial import ConvexHull
 
 from pipeline.geometry.measure import (
     area_attribute_m2, longest_edges, mesh_area_mm2, polyline_length_mm, signed_areas_2d, top_normals,
-    triangle_areas,
+    triangle_areas, upward,
 )
 from pipeline.geometry.rectangle import min_area_rectangle
 
@@ -81,6 +81,12 @@ def test_top_normals_follow_the_flat_winding():
 @pytest.mark.parametrize("written,expected", [(1.01885, 1.01885), (1018850.0, 1.01885), (458512.2, 0.4585122)])
 def test_area_attribute_unit_is_guessed_from_the_geometry(written, expected):
     assert area_attribute_m2(written, expected * 1.01) == pytest.approx(expected)
+
+
+def test_upward_is_toward_plus_z_then_plus_y_then_plus_x():
+    np.testing.assert_allclose(upward([0.1, 0.2, -0.9]), -np.array([0.1, 0.2, -0.9]) / np.linalg.norm([0.1, 0.2, -0.9]))
+    np.testing.assert_allclose(upward([0.6, -0.8, 0.0]), [-0.6, 0.8, 0.0])     # a wall: +Y
+    np.testing.assert_allclose(upward([-1.0, 0.0, 1e-4]), [1.0, 0.0, -1e-4])   # nearly contains Z: +X
 
 
 def test_triangle_areas_and_edges_in_2d_and_3d():

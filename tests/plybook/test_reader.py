@@ -407,3 +407,15 @@ def test_a_namespaced_export_reads_like_a_plain_one(tmp_path):
                         '<CATIA_V5_CPD_Composites_Data_Model xmlns="urn:example:cpd" ', 1)
     book = read_plybook(write(tmp_path, text))
     assert [p.name for p in book.plies] == ["A", "B"]
+
+
+def test_draping_dir_is_the_plys_else_its_groups(tmp_path):
+    root = dialect_b(two_plies())
+    root.find(".//Plies_Group").set("DRAPING_DIR", "POSITIVE")
+    root.find(".//Ply[@NAME='B']/PlyAttributes").set("DRAPING_DIR", "Negative")
+    assert [p.draping_dir for p in read_plybook(write(tmp_path, root)).plies] == ["POSITIVE", "NEGATIVE"]
+    assert read_plybook(write(tmp_path, dialect_b(two_plies()), "none.xml")).plies[0].draping_dir is None
+    root.find(".//Ply[@NAME='B']/PlyAttributes").set("DRAPING_DIR", "SIDEWAYS")
+    with pytest.raises(BadInput, match="DRAPING_DIR 'SIDEWAYS' is neither POSITIVE nor NEGATIVE") as info:
+        read_plybook(write(tmp_path, root, "bad.xml"))
+    assert info.value.ply == "B"

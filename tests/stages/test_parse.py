@@ -47,7 +47,8 @@ def test_fuselage_artifacts(fuselage):
     run_dir, plies, deps = fuselage
     assert {p.name for p in run_dir.iterdir()} == OUTPUTS
     # the shipped sample is named independently of where layup is installed
-    assert plies.params == {"plybook": "bundled:data/fuselage_section.xml", "materials": None} == deps.params
+    assert plies.params == {"plybook": "bundled:data/fuselage_section.xml", "materials": None,
+                            "side": None} == deps.params
     assert plies.plybook == "bundled:data/fuselage_section.xml"
     assert [Path(ref.path).name for ref in plies.inputs] == ["fuselage_section.xml", "materials.json"]
     assert len(plies.plies) == 23 and deps.plies == [p.name for p in plies.plies]
@@ -59,6 +60,11 @@ def test_fuselage_artifacts(fuselage):
 def test_fuselage_tool_is_a_concave_cylinder(fuselage):
     tool = fuselage[1].tool_surface
     assert tool.kind == "cylinder" and tool.concave is True
+    # every source agrees: flat patterns, Mesh_3D winding and DRAPING_DIR POSITIVE (of Inverse.TOOLSURFACE)
+    assert tool.side == "inside" and not tool.side_stated
+    assert tool.side_sources == ["flat_pattern", "mesh_3d_winding", "draping_dir"]
+    assert {k: (e.says, e.plies, e.odd_plies) for k, e in tool.side_evidence.items()} == {
+        k: ("inside", 23, []) for k in ("flat_pattern", "mesh_3d_winding", "draping_dir")}
     assert tool.radius_mm == pytest.approx(2200, rel=1e-4)
     np.testing.assert_allclose(np.abs(tool.axis), [1, 0, 0], atol=1e-6)
     extent = np.subtract(tool.bounds_max, tool.bounds_min)
@@ -110,6 +116,9 @@ def test_fuselage_order_has_at_least_three_layers(fuselage):
 def test_plate_sample_dialect_a(tmp_path):
     plies, deps = parse.run(PLATE, tmp_path)
     assert len(plies.plies) == 6 and plies.tool_surface.kind == "plane"
+    tool = plies.tool_surface
+    assert tool.side == "up" and tool.normal[2] > 0.99 and len(tool.side_sources) == 3
+    assert all(e.says == "up" and e.plies == 6 for e in tool.side_evidence.values())
     assert all(p.curvature.class_ == "flat" for p in plies.plies)
     assert {p.direction_deg for p in plies.plies} == {0.0, 45.0, -45.0, 90.0}
     assert plies.warnings == []                               # AREA in mm² accepted
@@ -319,3 +328,43 @@ def test_every_triangle_a_sliver_is_refused(tmp_path):
     with pytest.raises(BadInput, match="no triangle of real area") as info:
         parse.run(write(tmp_path, root), tmp_path / "run")
     assert info.value.ply == "Flat"
+
+
+# --------------------------------------------------------------------------- the plies' side
+
+
+def _reverse_winding(root, *names):
+    for name in names:
+        for tri in root.find(f".//Ply[@NAME='{name}']/Mesh_3D").iter("Triangle"):
+            n2, n3 = tri.get("N2"), tri.get("N3")
+            tri.set("N2", n3)
+            tri.set("N3", n2)
+    return root
+
+
+def test_winding_against_flat_patterns_is_refused_and_side_resolves_it(tmp_path):
+    plies = [grid_ply(f"P{k + 1}", 300, 400, center=(0, k * 200.0), surface=cylinder_surface(1500.0),
+                      flat_offset=(k * 900, 0)) for k in range(5)]
+    path = write(tmp_path, _reverse_winding(dialect_b(plies), "P1", "P3"))
+    with pytest.raises(BadInput) as info:
+        parse.run(path, tmp_path / "run")
+    assert info.value.exit_code == 2
+    assert ("the plies' side is ambiguous: the flat patterns put the plies inside the cylinder, the Mesh_3D "
+            "winding inside the cylinder but outside for plies 'P1', 'P3'") in info.value.fault
+    assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
+    result, deps = parse.run(path, tmp_path / "run", side="inside")
+    tool = result.tool_surface
+    assert tool.side == "inside" and tool.concave and tool.side_stated
+    assert tool.side_evidence["mesh_3d_winding"].odd_plies == ["P1", "P3"]
+    assert result.params["side"] == "inside" == deps.params["side"]
+    assert len(result.warnings) == 1 and "stated as inside" in result.warnings[0] and "'P1', 'P3'" in result.warnings[0]
+
+
+def test_side_must_be_a_side(tmp_path):
+    with pytest.raises(BadInput, match="side 'sideways' is none of inside, outside, up, down"):
+        parse.run(write(tmp_path, dialect_b(two_plies())), tmp_path / "run", side="sideways")
+    with pytest.raises(BadInput, match="does not apply to a plane tool: state up or down"):
+        parse.run(write(tmp_path, dialect_b(two_plies())), tmp_path / "run", side="inside")
+    plies, _ = parse.run(write(tmp_path, dialect_b(two_plies())), tmp_path / "run", side="down")
+    assert plies.tool_surface.side == "down" and plies.tool_surface.normal[2] < 0
+    assert len(plies.warnings) == 1 and "stated as down" in plies.warnings[0]
