@@ -52,6 +52,7 @@ def _main(
 
 
 MATERIALS_HELP = "a material library (the schema of data/materials.json) over the bundled one"
+SIDE_HELP = "the plies' side when the plybook is ambiguous: inside|outside (cylinder), up|down (plane)"
 
 
 def default_run_dir(plybook: Path) -> Path:
@@ -102,12 +103,14 @@ def parse(
     plybook: Path = typer.Argument(..., help="CATIA composites XML export"),
     out: Optional[Path] = typer.Option(None, "-o", "--out", help="run folder (default runs/<plybook stem>)"),
     materials: Optional[Path] = typer.Option(None, "--materials", help=MATERIALS_HELP),
+    side: Optional[str] = typer.Option(None, "--side", help=SIDE_HELP),
 ) -> None:
     """Read a plybook: plies, geometry, placement order (plies.json, dependencies.json)."""
     from pipeline.stages import parse as stage
 
     with user_errors(), progress_bar() as progress:
-        plies, deps = stage.run(plybook, out or default_run_dir(plybook), progress=progress, materials=materials)
+        plies, deps = stage.run(plybook, out or default_run_dir(plybook), progress=progress, materials=materials,
+                                side=side)
     n_edges = sum(map(sum, deps.hasse))
     console.print(f"parsed {len(plies.plies)} plies of {plies.part!r}; {n_edges} direct successions (Hasse)")
     for warning in plies.warnings:
@@ -226,6 +229,7 @@ def run(
     plybook: Optional[Path] = typer.Argument(None, help="plybook (default: the bundled sample)"),
     cell: Optional[Path] = typer.Option(None, "--cell"),
     materials: Optional[Path] = typer.Option(None, "--materials", help=MATERIALS_HELP),
+    side: Optional[str] = typer.Option(None, "--side", help=SIDE_HELP),
     out: Optional[Path] = typer.Option(None, "-o", "--out", help="run folder (default runs/<plybook stem>)"),
     approach: Approach = typer.Option("parallel", "--approach", "-a", help="the plan that is simulated"),
     planner: Optional[str] = typer.Option(None, "--planner"),
@@ -249,6 +253,7 @@ def run(
             out or default_run_dir(plybook),
             cell=cell,
             materials=materials,
+            side=side,
             approach=approach.value,
             planner=planner,
             time_limit=time_limit,

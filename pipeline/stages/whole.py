@@ -57,6 +57,7 @@ def run(
     *,
     cell: Optional[Path] = None,
     materials: Optional[Path] = None,
+    side: Optional[str] = None,
     approach: str = "parallel",
     planner: Optional[str] = None,
     time_limit: float = 60.0,
@@ -78,8 +79,8 @@ def run(
     plybook = Path(plybook)
     steps = [
         Step("parse", (("plies.json", PliesArtifact), ("dependencies.json", DependenciesArtifact)),
-             parse.params(plybook, materials),
-             lambda: parse.run(plybook, run_dir, progress=progress, materials=materials)),
+             parse.params(plybook, materials, side),
+             lambda: parse.run(plybook, run_dir, progress=progress, materials=materials, side=side)),
         Step("assign", (("assignment.json", AssignmentArtifact),),
              assign.params(cell),
              lambda: assign.run(run_dir, cell=cell, progress=progress)),
