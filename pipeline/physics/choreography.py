@@ -130,7 +130,7 @@ class Choreographer:
         self.home = self.moves.home
 
     def _grips(self, action: Action):
-        option = next(o for o in self.assignment.ply(action.ply).options if o.id == action.option)
+        option = self.assignment.ply(action.ply).option(action.option)
         return {g.robot: g for g in option.grips}
 
     def _tcps(self, action: Action, grips, which: str) -> dict[str, np.ndarray]:

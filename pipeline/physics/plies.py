@@ -140,7 +140,7 @@ def make_ply_state(plies: PliesArtifact, assignment: AssignmentArtifact, cell: C
                    X_CP_mm: np.ndarray, table_top_m: float, option_id: Optional[str]) -> PlyState:
     """The cloth of ply ``name`` laid flat on the table (its `TablePlacement`; without one, at the
     table's spot), with its goal in the form: ``Mesh_3D`` placed by ``X_CP_mm`` (the mold's)."""
-    ply = next(p for p in plies.plies if p.name == name)
+    ply = plies.ply(name)
     material = FabricMaterial.from_props(plies.material(ply.material))
     cloth = Cloth(np.asarray(ply.mesh.nodes_2d, float), np.asarray(ply.mesh.triangles), material, RESOLUTION_MM)
     table = cell.spec.table
@@ -153,6 +153,6 @@ def make_ply_state(plies: PliesArtifact, assignment: AssignmentArtifact, cell: C
     goal_C_m = apply(X_CP_mm, np.asarray(ply.mesh.nodes_3d, float)) / 1000.0
     grips = {}
     if option_id is not None:
-        option = next(o for o in assignment.ply(name).options if o.id == option_id)
+        option = assignment.ply(name).option(option_id)
         grips = {g.robot: (g, cell.gripper(g.gripper)) for g in option.grips}
     return PlyState(name, ply.index, cloth, material, grips, cloth.interpolate(goal_C_m))

@@ -118,7 +118,7 @@ def plan_actions(schedule: Schedule, assignment: AssignmentArtifact, plies: Plie
     out = []
     for k, step in enumerate(schedule.sorted()):
         assigned = assignment.ply(step.job)
-        option = next(o for o in assigned.options if o.id == step.option)
+        option = assigned.option(step.option)
         ply = ply_by_name[step.job]
         geometry = None
         if step.kind == "pick" and assigned.table is not None:
