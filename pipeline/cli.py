@@ -247,10 +247,11 @@ def run(
     from pipeline.stages import whole
 
     plybook = plybook or resources.sample_plybook()
+    run_dir = out or default_run_dir(plybook)
     with user_errors(), progress_bar() as progress:
         summary = whole.run(
             plybook,
-            out or default_run_dir(plybook),
+            run_dir,
             cell=cell,
             materials=materials,
             side=side,
@@ -272,8 +273,7 @@ def run(
     if check:
         from pipeline.artifacts import SimulationArtifact
 
-        verdict = SimulationArtifact.model_validate_json((Path(out or default_run_dir(plybook)) / "simulation.json")
-                                                         .read_bytes()).verdict
+        verdict = SimulationArtifact.model_validate_json((Path(run_dir) / "simulation.json").read_bytes()).verdict
         if verdict is None or verdict.status != "ok":
             console.print("[bold red]layup:[/] --check: the simulation's verdict is failed")
             raise typer.Exit(3)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "pose", "pose_m_from_mm", "pose_mm_from_m", "apply", "rotation_z", "rpy_matrix", "translated",
+    "pose", "pose_m_from_mm", "apply", "rotation_z", "rpy_matrix", "translated",
     "backed_off", "unit", "rotation_2d",
 ]
 
@@ -37,13 +37,6 @@ def pose(p_AB, R_AB=None) -> np.ndarray:
 def pose_m_from_mm(p_AB_mm, R_AB=None) -> np.ndarray:
     """X_AB (4, 4) in metres from a translation in mm (an artifact's ``position``) and a rotation."""
     return pose(np.asarray(p_AB_mm, dtype=float) / 1000.0, R_AB)
-
-
-def pose_mm_from_m(X_AB_m: np.ndarray) -> np.ndarray:
-    """The same pose with its translation in mm."""
-    X = np.array(X_AB_m, dtype=float)
-    X[:3, 3] *= 1000.0
-    return X
 
 
 def apply(X_AB: np.ndarray, p_BQ: np.ndarray) -> np.ndarray:

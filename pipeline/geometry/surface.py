@@ -160,10 +160,6 @@ class Surface:
         r = np.linalg.norm(radial, axis=1)
         return self.radius - r if self.concave else r - self.radius
 
-    def project(self, points: np.ndarray) -> np.ndarray:
-        """The nearest surface points (n, 3) of ``points`` (n, 3)."""
-        return self.points(self.st(points))
-
     def slope_deg(self, st: np.ndarray, up=(0.0, 0.0, 1.0)) -> np.ndarray:
         """The surface's inclination (n,) against the plane normal to ``up``, degrees, at ``st`` (n, 2)."""
         cosine = np.clip(self.normals_at(st) @ unit(up), -1.0, 1.0)

@@ -10,7 +10,6 @@ import time
 from dataclasses import dataclass
 from typing import Optional
 
-from pipeline.artifacts import APPROACHES
 from pipeline.errors import Infeasible
 from pipeline.planning import cpsat, pddl
 from pipeline.planning.engines import engine_for, run_pddl_engine

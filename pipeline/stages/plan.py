@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Optional
 
 from pipeline.artifacts import (
+    APPROACHES,
     ApproachResult,
     AssignmentArtifact,
     ComparisonArtifact,
@@ -30,7 +31,6 @@ from pipeline.errors import BadInput, LayupError
 from pipeline.planning import pddl
 from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
-from pipeline.artifacts import APPROACHES
 from pipeline.planning.solve import PlanOutcome, plan
 from pipeline.progress import ProgressFn, progress_or_silent
 from pipeline.runfiles import input_ref, load_artifact, staged_outputs

@@ -2,10 +2,10 @@
 
 import re
 import shutil
-from pathlib import Path
 
 import pytest
 
+from pipeline import resources
 from pipeline.errors import Infeasible
 from pipeline.planning import pddl
 from pipeline.planning.engines import engine_for
@@ -14,7 +14,6 @@ from pipeline.planning.synthetic import synthetic_instance
 from pipeline.planning.validate import validate_schedule
 from factories.instances import chain_of_singles, two_singles_and_a_team
 
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
 java = pytest.mark.skipif(shutil.which("java") is None, reason="ENHSP needs Java 17+ (apt-get install openjdk-17-jre-headless)")
 
 
@@ -25,7 +24,7 @@ def squash(text: str) -> str:
 
 @pytest.mark.parametrize("approach", pddl.APPROACHES)
 def test_domain_files_are_what_the_writer_makes(approach):
-    on_file = (DOMAINS / f"{approach}.pddl").read_text()
+    on_file = resources.domain(approach).read_text()   # the shipped domain
     assert squash(on_file) == squash(pddl.domain_text(approach))
     # and the domain of a bigger instance is the same lifted domain
     bigger = pddl.pddl_texts(pddl.build_task(synthetic_instance(6, seed=2), approach))[0]

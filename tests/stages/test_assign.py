@@ -1,6 +1,5 @@
 """`layup assign RUN`: writes assignment.json from plies.json and a cell; exit 3 (nothing written) when a ply has no option."""
 
-import json
 from pathlib import Path
 
 import pytest

@@ -1,7 +1,6 @@
 """`layup report RUN`: reads every artifact present through its model, refuses stale ones, writes report.html."""
 
 import json
-from pathlib import Path
 
 import lxml.html
 import pytest
