@@ -186,7 +186,8 @@ def fit_tool_surface(points: np.ndarray, up: np.ndarray, seed: int = 0) -> ToolS
     """Fit a plane or (if the nodes are not flat) a cylinder through ``points`` (n, 3).
 
     ``up`` (n, 3) are the top-side unit normals at the points (see
-    ``measure.top_normals``): they decide which side the plies lie on. A doubly curved
+    ``measure.top_normals``): they give the fit's own guess of the plies' side. Parse
+    records the side that ``plybook.side`` decides from all of the plybook's evidence. A doubly curved
     set still gets its best cylinder; assignment refuses doubly curved plies one by one.
     """
     lo, hi = points.min(axis=0), points.max(axis=0)

@@ -103,7 +103,6 @@ def measure_ply(raw: RawPly, file: Path, warnings: list[str]) -> Ply:
     )
 
 
-
 def tool_surface(raw_plies: list[RawPly], file: Optional[Path] = None, side: Optional[str] = None,
                  warnings: Optional[list[str]] = None) -> ToolSurface:
     """The plane or cylinder through every (repaired) ply's 3-D mesh, on the plies' side (part

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from lxml import etree
 from pydantic import ValidationError
 
 from pipeline.artifacts import DependenciesArtifact, Producer, transitive_closure

@@ -1,7 +1,6 @@
 """The material library and how plybook materials resolve against it."""
 
 import json
-from pathlib import Path
 
 import pytest
 
