@@ -482,6 +482,7 @@ class PlyOutcome(Strict):
         None, description="mean and max angle of the laid ply's fibre direction against its DIRECTION on the form")
     slide_mm: Optional[float] = Field(None, description="how far the ply moved after its last release")
     lost: bool = Field(False, description="the ply left the form")
+    folded_triangles: Optional[int] = Field(None, description="triangles of real area lying turned over (a fold)")
     settled_nodes_3d: Optional[list[Vec3]] = Field(
         None, description="settled position of every Mesh_3D node, part frame, mm, in plies.json's order")
 

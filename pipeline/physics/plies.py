@@ -17,7 +17,10 @@ import numpy as np
 
 from pipeline.artifacts import AssignmentArtifact, PlacementError, PliesArtifact, PlyOutcome, TablePlacement
 from pipeline.cell.model import Cell
+from pipeline.cell.mold import Mold
 from pipeline.geometry.pose import apply, pose_m_from_mm
+from pipeline.geometry.surface import Surface
+from pipeline.physics import laid
 from pipeline.physics.choreography import Event
 from pipeline.physics.colliders import LaidStack
 from pipeline.physics.fabric import Cloth, FabricMaterial
@@ -43,6 +46,13 @@ class PlyState:
     material: FabricMaterial
     grips: dict[str, tuple]  # robot → (Grip of the chosen option, GripperSpec)
     goal_C_m: np.ndarray  # (p, 3) where each particle belongs in the form, cell frame, m
+    form_C_m: Surface  # the tool surface, cell frame, m
+    nodes_2d_mm: np.ndarray  # (n, 2) the ply's Mesh_2D nodes, flat frame F
+    X_PC_mm: np.ndarray  # (4, 4) the cell in the part frame, mm (settled nodes are reported in P)
+    nodes_3d_P_mm: np.ndarray  # (n, 3) the ply's Mesh_3D nodes, part frame
+    direction_deg: float
+    lost_mm: float  # the cell's tolerance beyond which a ply has left the form
+    x_released: Optional[np.ndarray] = None  # (p, 3) the cloth at its last release, m
     phase: str = "table"  # table → held → settling → laid
     released_at: Optional[float] = None
     held_by: set[str] = field(default_factory=set)
@@ -79,6 +89,7 @@ class PlyState:
         if not self.held_by:
             self.phase = "settling"
             self.released_at = time_s
+            self.x_released = self.cloth.x.copy()
 
     def drive(self, t_s: float, X_CT: TcpPoses) -> None:
         """Move the pins to where the grippers are at ``t_s``: rigidly with the TCP, or for a
@@ -124,7 +135,14 @@ class PlyState:
         return since >= SETTLE_MAX_S or (since >= SETTLE_MIN_S and speed < SETTLE_SPEED_M_S)
 
     def outcome(self) -> PlyOutcome:
-        error = np.linalg.norm(self.cloth.x - self.goal_C_m, axis=1) * 1000.0
+        """The ply's figures where it lies now: the placement error of its ``Mesh_3D`` nodes (the
+        contract's ``settled_nodes_3d``, part frame), folds, fibre deviation, slide, lost."""
+        cloth = self.cloth
+        settled_P_mm = apply(self.X_PC_mm, 1000.0 * laid.nodes_at(cloth.uv_mm, cloth.triangles, cloth.x,
+                                                                    self.nodes_2d_mm))
+        error = np.linalg.norm(settled_P_mm - self.nodes_3d_P_mm, axis=1)
+        fibre_mean, fibre_max = laid.fibre_deviation_deg(cloth.uv_mm, cloth.triangles, self.goal_C_m, cloth.x,
+                                                         self.direction_deg, self.form_C_m)
         return PlyOutcome(
             name=self.name,
             max_sag_mm=round(self.max_sag_mm, 2),
@@ -132,14 +150,21 @@ class PlyState:
             breakaway=self.broke_away,
             placement_error_mm=PlacementError(mean=round(float(error.mean()), 2), max=round(float(error.max()), 2)),
             max_gripper_load_N=round(self.max_load_N, 2),
-            particles=self.cloth.n_particles,
+            particles=cloth.n_particles,
+            fibre_deviation_deg=PlacementError(mean=round(fibre_mean, 2), max=round(fibre_max, 2)),
+            slide_mm=None if self.x_released is None else round(laid.slide_mm(self.x_released, cloth.x,
+                                                                              self.form_C_m), 2),
+            lost=laid.left_form(cloth.x, self.form_C_m, self.lost_mm),
+            folded_triangles=laid.folds(cloth.uv_mm, cloth.triangles, self.goal_C_m, cloth.x),
+            settled_nodes_3d=np.round(settled_P_mm, 3).tolist(),
         )
 
 
 def make_ply_state(plies: PliesArtifact, assignment: AssignmentArtifact, cell: Cell, name: str,
-                   X_CP_mm: np.ndarray, table_top_m: float, option_id: Optional[str]) -> PlyState:
+                   mold: Mold, table_top_m: float, option_id: Optional[str]) -> PlyState:
     """The cloth of ply ``name`` laid flat on the table (its `TablePlacement`; without one, at the
-    table's spot), with its goal in the form: ``Mesh_3D`` placed by ``X_CP_mm`` (the mold's)."""
+    table's spot), with its goal in the form: ``Mesh_3D`` placed by the mold's ``X_CP``."""
+    X_CP_mm = mold.X_CP
     ply = plies.ply(name)
     material = FabricMaterial.from_props(plies.material(ply.material))
     cloth = Cloth(np.asarray(ply.mesh.nodes_2d, float), np.asarray(ply.mesh.triangles), material, RESOLUTION_MM)
@@ -155,4 +180,7 @@ def make_ply_state(plies: PliesArtifact, assignment: AssignmentArtifact, cell: C
     if option_id is not None:
         option = assignment.ply(name).option(option_id)
         grips = {g.robot: (g, cell.gripper(g.gripper)) for g in option.grips}
-    return PlyState(name, ply.index, cloth, material, grips, cloth.interpolate(goal_C_m))
+    return PlyState(name, ply.index, cloth, material, grips, cloth.interpolate(goal_C_m),
+                    form_C_m=mold.surface_C.scaled(0.001), nodes_2d_mm=np.asarray(ply.mesh.nodes_2d, float),
+                    X_PC_mm=np.linalg.inv(X_CP_mm), nodes_3d_P_mm=np.asarray(ply.mesh.nodes_3d, float),
+                    direction_deg=ply.direction_deg, lost_mm=cell.spec.tolerances.lost_mm)

@@ -72,6 +72,9 @@ def mold_solid_m(mold: Mold) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------- the process
 
 
+FLOOR_SIZE_M = 200.0
+"""The floor under the cell: a square this wide around the table, at z = 0."""
+
 @dataclass
 class SimulationResult:
     plies: list[PlyOutcome]
@@ -117,7 +120,9 @@ class Process:
         table_collider = PlaneBox(np.array(table.center) / 1000.0, np.array(table.size) / 1000.0, self.table_top_m)
         thickness_m = max((m.thickness_mm for m in plies.materials), default=0.3) / 1000.0
         self.stack = LaidStack(mold_collider(mold), thickness_m)
-        self.colliders = [table_collider, self.stack]
+        # the cell's floor (z = 0): a ply that falls off the form lies there and is lost, not gone
+        floor = PlaneBox(np.array(table.center) / 1000.0, (FLOOR_SIZE_M, FLOOR_SIZE_M), 0.0, depth_m=1.0)
+        self.colliders = [table_collider, self.stack, floor]
         picks = [p for p in choreo.played if p.action.kind == "pick"]
         self.order = [p.action.ply for p in picks]                   # the plies in the order they are picked
         self._appear = {p.action.ply: (p.start_s, p.action.option) for p in picks}
@@ -134,7 +139,7 @@ class Process:
         for name in self.order:
             start_s, option = self._appear[name]
             if name not in self.states and start_s <= t_s:
-                self.states[name] = make_ply_state(self.plies, self.assignment, self.cell, name, self.mold.X_CP,
+                self.states[name] = make_ply_state(self.plies, self.assignment, self.cell, name, self.mold,
                                                    self.table_top_m, option)
 
     def apply_events(self, t_s: float) -> None:

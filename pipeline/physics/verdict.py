@@ -24,11 +24,8 @@ def robot_robot(collision: Collision, robots: Iterable[str]) -> bool:
 
 
 def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overruns: Iterable[SlotOverrun],
-          robots: Iterable[str], tolerances: ToleranceSpec = ToleranceSpec(),
-          folds: dict[str, int] | None = None) -> Verdict:
-    """The verdict of a simulation of a cell with ``robots``. ``folds`` maps a ply to the number of
-    its triangles of real area that ended turned over (a fold); plies not in it did not fold.
-    Contacts of a robot with the mold or the table are reported by the simulation, not judged here
+          robots: Iterable[str], tolerances: ToleranceSpec = ToleranceSpec()) -> Verdict:
+    """The verdict of a simulation of a cell with ``robots``. Contacts of a robot with the mold or the table are reported by the simulation, not judged here
     (a gripper presses the ply onto the form on purpose)."""
     robots = set(robots)
     reasons: list[VerdictReason] = []
@@ -51,8 +48,8 @@ def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overr
         if o.fibre_deviation_deg is not None and o.fibre_deviation_deg.max > tolerances.fibre_deg:
             fault("fibre", o.name, f"fibre direction off by up to {o.fibre_deviation_deg.max:.1f}° "
                                    f"(tolerance {tolerances.fibre_deg:g}°)")
-        if folds and folds.get(o.name):
-            fault("fold", o.name, f"{folds[o.name]} triangles of the laid ply turned over")
+        if o.folded_triangles:
+            fault("fold", o.name, f"{o.folded_triangles} triangles of the laid ply turned over")
     robot_hits = [c for c in collisions if robot_robot(c, robots)]
     if robot_hits:
         first = robot_hits[0]

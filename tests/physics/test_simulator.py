@@ -30,7 +30,7 @@ def result(case):
 
 
 @pytest.mark.slow
-def test_both_plies_land_where_the_plybook_puts_them(result):
+def test_both_plies_land_where_the_plybook_puts_them(case, result):
     outcomes = {p.name: p for p in result.plies}
     assert list(outcomes) == ["S1", "T1"]
     for ply in outcomes.values():
@@ -40,6 +40,15 @@ def test_both_plies_land_where_the_plybook_puts_them(result):
         assert not ply.breakaway
         assert ply.max_strain < 0.03  # the material's tear-away strain
         assert ply.particles > 10
+        assert not ply.lost and ply.folded_triangles == 0
+        assert ply.slide_mm is not None and ply.slide_mm < 5.0
+        assert ply.fibre_deviation_deg.max < 3.0
+    # anyone can recompute the placement error from the settled Mesh_3D nodes (part frame)
+    for ply, outcome in zip(case[1].plies, result.plies):
+        error = np.linalg.norm(np.asarray(outcome.settled_nodes_3d) - np.asarray(ply.mesh.nodes_3d), axis=1)
+        assert len(error) == len(ply.mesh.nodes_3d)
+        assert error.mean() == pytest.approx(outcome.placement_error_mm.mean, abs=0.01)
+        assert error.max() == pytest.approx(outcome.placement_error_mm.max, abs=0.01)
 
 
 @pytest.mark.slow

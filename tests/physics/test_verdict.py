@@ -40,7 +40,7 @@ def test_folds_robot_collisions_and_overruns():
     collisions = [Collision(time=12.5, bodies=["rob1/link_6", "rob2/gripper"]),
                   Collision(time=14.0, bodies=["rob2/gripper", "table"])]
     overruns = [SlotOverrun(action="a4", needed_s=26.5, slot_s=24.0), SlotOverrun(action="a5", needed_s=10.2, slot_s=10.0)]
-    verdict = judge([_ply("A")], collisions, overruns, ROBOTS, folds={"A": 3})
+    verdict = judge([_ply("A", folded_triangles=3)], collisions, overruns, ROBOTS)
     kinds = [r.kind for r in verdict.reasons]
     assert kinds == ["fold", "collision", "overrun"]
     assert "1 robot–robot contacts, the first at t = 12.5 s" in verdict.reasons[1].detail
