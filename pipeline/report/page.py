@@ -27,6 +27,7 @@ from pipeline.report.svg import esc, fmt, ink_on, order_colour, order_scale
 from pipeline.report.tables import (
     approach_key,
     collisions_table,
+    materials_table,
     comparison_chart,
     comparison_table,
     gap,
@@ -282,6 +283,30 @@ def _order(run: RunArtifacts, rank: dict, placed: list[Placement]) -> str:
     return "".join(out)
 
 
+def _side(surface) -> str:
+    """The plies' side of the tool, drawn as a cross-section, with what each source of evidence said."""
+    if surface.side is None:
+        return ""
+    outside = surface.side in ("outside", "up")
+    if surface.kind == "cylinder":
+        tool = "M20,30 A90,90 0 0,0 200,30"          # a trough's section; the plies on its inside or outside
+        plies = "M28,26 A82,82 0 0,0 192,26" if not outside else "M12,34 A98,98 0 0,0 208,34"
+        tool_label = "concave: inside" if not outside else "convex: outside"
+    else:
+        tool, tool_label = "M20,70 L200,70", f"plane: plies {'above' if outside else 'below'}"
+        plies = "M20,62 L200,62" if outside else "M20,78 L200,78"
+    svg = (f'<svg class="side" viewBox="0 0 220 150" width="220" height="150" role="img"'
+           f' aria-label="the plies lie {esc(surface.side)}"><path d="{tool}" fill="none" stroke="#5e6b78"'
+           f' stroke-width="6"/><path d="{plies}" fill="none" stroke="#c65b00" stroke-width="3"/>'
+           f'<text x="110" y="146" text-anchor="middle" font-size="11">{esc(tool_label)} (plies orange)</text></svg>')
+    how = "stated with --side" if surface.side_stated else f"decided from {', '.join(surface.side_sources) or '—'}"
+    rows = "".join(f"<li><b>{esc(name)}</b>: {esc(e.says or 'no evidence')} ({e.plies} plies"
+                   f"{'; other side: ' + esc(', '.join(e.odd_plies)) if e.odd_plies else ''})</li>"
+                   for name, e in surface.side_evidence.items())
+    return (f'<div class="figure side-figure">{svg}<div><p class="facts">The plies lie <b>{esc(surface.side)}</b>,'
+            f" {esc(how)}.</p><ul>{rows}</ul></div></div>")
+
+
 def _faults(run: RunArtifacts) -> dict[str, str]:
     """Each ply no gripper option takes, with its reason (from the assignment, or from where the run stopped)."""
     faults = {p.name: p.infeasible_reason for p in run.assignment.plies if p.infeasible_reason} if run.assignment else {}
@@ -314,6 +339,7 @@ def _mold(run: RunArtifacts, rank: dict, caption: str, placed: list[Placement]) 
     return ('<section id="mold"><h2>Mold map</h2>'
             f'<p class="facts">Every ply in the form on the tool surface ({esc(what)}), outlined in the colour of'
             f" {colour}; a label sits where a ply shows from above and the label fits. Hover for details.</p>"
+            f"{_side(run.plies.tool_surface)}"
             f'<div class="figure">{mold_map_svg(run.plies, rank, rank_caption=caption, faults=_faults(run))}</div>'
             f"{_fault_list(run)}"
             f"<h3>Step by step ({'placement order' if placed else 'by layer, no plan yet'})</h3>"
@@ -329,9 +355,13 @@ def _ply_section(run: RunArtifacts, placed: list[Placement]) -> str:
     if run.simulation is None:
         notes.append(_missing("not simulated yet", f"layup simulate {run.run}"))
     return ('<section id="plies"><h2>Plies</h2><p class="facts">Worst rows are flagged: highest placement error and'
-            " sag, any breakaway, strain over the material's limit, collisions, no gripper option.</p>"
+            " sag, any breakaway, strain over the material's limit, collisions, no gripper option. A figure marked"
+            " <sup class=\"estimate\">est.</sup> rests on estimated material properties (hover for the rules).</p>"
             + "".join(notes)
-            + f'<div class="scroll">{ply_table(rows, run.plies, unit, run.simulation is not None)}</div></section>')
+            + f'<div class="scroll">{ply_table(rows, run.plies, unit, run.simulation is not None)}</div>'
+            + "<h3>Materials</h3><p class=\"facts\">Each property from the plybook, a library, or an estimate"
+            " (hover a value for its source; <code>layup materials RUN</code> lists them).</p>"
+            + f'<div class="scroll">{materials_table(run.plies)}</div></section>')
 
 
 def _simulation(run: RunArtifacts) -> str:
@@ -405,6 +435,8 @@ h2 { font-size:18px; margin:4px 0 10px; }
 h3 { font-size:14px; margin:14px 0 6px; color:var(--muted); text-transform:uppercase; letter-spacing:.04em; }
 .sub { color:var(--muted); font-size:12px; }
 .facts { color:var(--muted); margin:0 0 8px; }
+.side-figure { display:flex; gap:16px; align-items:center; }
+sup.estimate { color:var(--warn); font-size:10px; cursor:help; }
 .verdict { border-left:6px solid var(--good); background:#eef8f0; padding:8px 14px; margin:10px 0; }
 .verdict.bad { border-left-color:var(--bad); background:#fdecec; }
 .verdict h2 { margin:2px 0 6px; }

@@ -12,6 +12,7 @@ import numpy as np
 
 from pipeline.artifacts import (
     APPROACHES,
+    MaterialProps,
     worst_outcome,
     ApproachResult,
     AssignmentArtifact,
@@ -276,20 +277,23 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
             if r.option_id:
                 option += f' <span class="sub">option {esc(r.option_id)}</span>'
             spacing = "—"
+        material = plies.material(ply.material)
+        mark = estimate_mark(material, MECHANICS)
         if o:
             strain = f"{o.max_strain:.2%}"
             if r.strain_limit:
                 strain += f' <span class="sub">({o.max_strain / r.strain_limit:.0%})</span>'
-            cells = (f'<td class="num">{o.max_sag_mm:.1f}</td><td class="num">{strain}</td>'
-                     f'<td class="num">{o.placement_error_mm.mean:.1f} / {o.placement_error_mm.max:.1f}</td>'
-                     f'<td>{"<b>yes</b>" if o.breakaway else "no"}</td>')
+            cells = (f'<td class="num">{o.max_sag_mm:.1f}{mark}</td><td class="num">{strain}{mark}</td>'
+                     f'<td class="num">{o.placement_error_mm.mean:.1f} / {o.placement_error_mm.max:.1f}{mark}</td>'
+                     f'<td>{"<b>yes</b>" if o.breakaway else "no"}{mark}</td>')
         else:
             cells = f'<td colspan="4" class="sub">{"not simulated" if simulated else "—"}</td>'
         badge = "".join(f' <span class="badge {kind}">{esc(text)}</span>' for kind, text in flags)
         body.append(
             f'<tr class="{level}" data-ply="{esc(r.name)}"><td class="num">{r.layer}</td>'
             f'<th scope="row" class="ply" title="{esc(r.name)}">{esc(clip_text(r.name, 160, 12))}{badge}</th>'
-            f"<td>{when}</td><td>{esc(ply.material)} <span class=\"sub\">{fmt(ply.direction_deg)}°,"
+            f"<td>{when}</td><td>{esc(ply.material)}{estimate_mark(material, material.estimated)}"
+            f" <span class=\"sub\">{fmt(ply.direction_deg)}°,"
             f" {esc(ply.curvature.class_)}</span></td><td class=\"num\">{fmt(ply.area_m2)}</td>"
             f"<td>{option}</td><td class=\"num\">{spacing}</td>{cells}"
             f'<td class="num">{r.collisions if o or r.collisions else "—"}</td></tr>'
@@ -301,6 +305,40 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
         "<th>colli&shy;sions</th></tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table>"
     )
+
+
+# --------------------------------------------------------------------------- materials
+
+MECHANICS = ("areal_weight_kg_m2", "thickness_mm", "bending_rigidity_Nm", "max_strain")
+"""The properties the simulated figures (sag, strain, placement, breakaway) rest on."""
+MATERIAL_COLUMNS = (("family", "handling"), ("architecture", "architecture"), ("areal_weight_kg_m2", "kg/m²"),
+                    ("thickness_mm", "thickness mm"), ("air_permeable", "air-permeable"),
+                    ("bending_rigidity_Nm", "bending rigidity N·m"), ("max_strain", "tear-away strain"))
+
+
+def estimate_mark(material: MaterialProps, properties: Sequence[str]) -> str:
+    """A mark (``est.``) naming which of ``properties`` of ``material`` are estimates; empty when none is."""
+    estimated = [p for p in properties if p in material.estimated]
+    if not estimated:
+        return ""
+    rules = "; ".join(f"{p}: {material.sources.get(p, 'estimate')}" for p in estimated)
+    return f' <sup class="estimate" title="{esc(f"rests on estimates of {material.name}: {rules}")}">est.</sup>'
+
+
+def materials_table(plies: PliesArtifact) -> str:
+    """Every material with each property and where it came from; estimates marked."""
+    head = "".join(f"<th>{esc(label)}</th>" for _, label in MATERIAL_COLUMNS)
+    rows = []
+    for m in plies.materials:
+        cells = []
+        for key, _ in MATERIAL_COLUMNS:
+            value = getattr(m, key)
+            shown = "unknown" if value is None else (fmt(value, 4) if isinstance(value, float) else str(value))
+            source = m.sources.get(key, m.source)
+            cells.append(f'<td title="{esc(source)}">{esc(shown)}{estimate_mark(m, [key])}</td>')
+        rows.append(f'<tr><th scope="row">{esc(m.name)}</th>{"".join(cells)}</tr>')
+    return (f'<table class="materials"><thead><tr><th>material</th>{head}</tr></thead>'
+            f"<tbody>{''.join(rows)}</tbody></table>")
 
 
 # --------------------------------------------------------------------------- simulation lists

@@ -165,3 +165,33 @@ def test_simulation_marks_overruns_and_collisions_on_the_gantt_chart():
     assert "needed 26.5 s of a 24 s slot" in overrun.xpath("./title")[0].text
     (event,) = gantt.xpath('.//g[@class="event"]')
     assert "collision at 40 s" in event.xpath("./title")[0].text
+
+
+def test_estimated_materials_are_marked_next_to_the_figures_that_rest_on_them():
+    run = _run()
+    material = run.plies.materials[0].model_copy(update={
+        "estimated": ["bending_rigidity_Nm", "max_strain"],
+        "sources": {"bending_rigidity_Nm": "estimate: Peirce G = m_A g c³", "max_strain": "estimate: NCF"}})
+    run.plies = run.plies.model_copy(update={"materials": [material]})
+    _, page = _page(run)
+    (row,) = page.xpath('//table[@class="plies"]//tr[@data-ply="P2"]')
+    marks = row.xpath('.//sup[@class="estimate"]')
+    assert len(marks) == 5                        # the material, and sag, strain, placement, breakaway
+    assert "Peirce" in marks[1].get("title")
+    (table,) = page.xpath('//table[@class="materials"]')
+    assert len(table.xpath('.//sup[@class="estimate"]')) == 2 and "kg/m²" in table.text_content()
+
+
+def test_the_plies_side_is_drawn_with_its_evidence():
+    from pipeline.artifacts import SideEvidence
+
+    run = _run()
+    evidence = {"flat_pattern": SideEvidence(says="inside", plies=3),
+                "mesh_3d_winding": SideEvidence(says="inside", plies=3, odd_plies=["P3"])}
+    tool = run.plies.tool_surface.model_copy(update={"side": "inside", "side_sources": ["flat_pattern"],
+                                                      "side_evidence": evidence})
+    run.plies = run.plies.model_copy(update={"tool_surface": tool})
+    figure = _page(run)[1].xpath('//div[contains(@class, "side-figure")]')[0]
+    assert figure.xpath('.//svg[@aria-label="the plies lie inside"]')
+    text = figure.text_content()
+    assert "decided from flat_pattern" in text and "other side: P3" in text
