@@ -468,14 +468,15 @@ def _chunks(rng, n: int, most: int, within=None) -> np.ndarray:
     return np.sort(rng.choice(pool, size=min(len(pool), int(rng.integers(0, most + 1))), replace=False))
 
 
-def generate(seed: Union[int, np.random.Generator], *, n_plies: Optional[int] = None, surface: Optional[str] = None,
+def generate(seed: Union[int, np.random.Generator], *, n_plies: Union[int, tuple[int, int], None] = None,
+             surface: Optional[str] = None,
              dialect: str = "mixed", slivers: Optional[bool] = None, decimals: Optional[int] = None,
              duplicates: Optional[bool] = None, max_slope_deg: float = 40.0, spacing_mm: Optional[float] = None,
              library_share: float = 0.25, touch_share: float = 0.2, collada: float = 0.0,
              ambiguous: Optional[str] = None) -> GeneratedPart:
     """One random valid plybook (deterministic per ``seed``; a Generator is used as given, seed -1).
 
-    ``n_plies`` (default 5-60), ``surface`` plane | concave | convex (default random),
+    ``n_plies`` (a count, or a (lo, hi) range drawn from; default 5-60), ``surface`` plane | concave | convex (default random),
     ``dialect`` A | B | mixed, ``slivers`` / ``duplicates`` (default: at random), ``decimals``
     written (default 2-4), ``max_slope_deg`` of the plies' wall against the s = 0 line,
     ``spacing_mm`` of the mesh (default 45-80), ``library_share`` of plies using a library
@@ -486,7 +487,9 @@ def generate(seed: Union[int, np.random.Generator], *, n_plies: Optional[int] = 
         raise ValueError(f"surface in {SURFACES}, dialect in {DIALECTS}, ambiguous in {AMBIGUOUS}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     seed_value = -1 if isinstance(seed, np.random.Generator) else int(seed)
-    n_plies = int(rng.integers(5, 61)) if n_plies is None else n_plies
+    if n_plies is None or isinstance(n_plies, tuple):          # a (lo, hi) range, both included
+        lo, hi = n_plies or (5, 60)
+        n_plies = int(rng.integers(lo, hi + 1))
     kind = str(rng.choice(SURFACES)) if surface is None else surface
     slivers = bool(rng.random() < 0.5) if slivers is None else slivers
     duplicates = bool(rng.random() < 0.3) if duplicates is None else duplicates
