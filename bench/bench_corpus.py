@@ -1,6 +1,7 @@
 """The whole pipeline, simulation included, on generated plybooks: the distribution of verdicts.
 
     .venv/bin/python bench/bench_corpus.py [--parts 20] [--seed0 3000] [--plies 5 20] [--out bench/out/corpus]
+                                           [--max-slope DEG] [--min-radius MM]
                                            [--workers N] [--address ADDR] [--resume]
 
 Parts from tests/factories/generator.py (flat, concave and convex tools of radius 0.8–5 m, axes
@@ -12,6 +13,10 @@ statuses, verdicts and their reasons, placement error, strain, slide, collisions
 episodes and the closest approach), the makespan against the unconstrained optimum, the conflict
 measurement's time and wall time, read from sweep.json and each point's run folder; writes
 ``summary.json`` into the output folder.
+
+``--max-slope`` bounds the plies' wall slope (default 40°, the generator's); ``--min-radius``
+keeps only parts whose tool is flat or a cylinder of at least that radius, drawing further seeds
+until ``--parts`` are found: issue 12's targets hold for radii ≥ 1200 mm and slopes ≤ 35°.
 """
 
 from __future__ import annotations
@@ -93,6 +98,17 @@ def _quantiles(values) -> str:
     return f"median {q[0]:.2f}, p90 {q[1]:.2f}, max {q[2]:.2f}"
 
 
+def select(count: int, seed0: int, min_radius_mm: float, **fixed) -> list:
+    """``count`` parts of `corpus` (seeds from ``seed0``) whose tool is flat or curved at a radius of
+    at least ``min_radius_mm``; seeds whose tool is tighter are passed over."""
+    parts, start = [], seed0
+    while len(parts) < count:
+        batch = list(corpus(count, start, **fixed))
+        parts += [p for p in batch if p.surface.kind != "cylinder" or p.surface.radius >= min_radius_mm]
+        start += count
+    return parts[:count]
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--parts", type=int, default=20)
@@ -102,9 +118,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--workers", type=int, help="points at once (default: one per core)")
     parser.add_argument("--address", help="a Ray cluster to join (default: a local instance)")
     parser.add_argument("--resume", action="store_true", help="keep the points that are current (default: run all)")
+    parser.add_argument("--max-slope", type=float, default=40.0, help="the plies' wall slope at most, degrees")
+    parser.add_argument("--min-radius", type=float, default=0.0, help="a curved tool's radius at least, mm")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    parts = list(corpus(args.parts, args.seed0, n_plies=tuple(args.plies)))
+    parts = select(args.parts, args.seed0, args.min_radius, n_plies=tuple(args.plies), max_slope_deg=args.max_slope)
     study = write_study(parts, args.out)
     extra = [*(["--workers", str(args.workers)] if args.workers else []),
              *(["--address", args.address] if args.address else []), *([] if args.resume else ["--force"])]
