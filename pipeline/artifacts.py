@@ -305,11 +305,33 @@ class Grip(Strict):
     drop_joints: Optional[list[float]] = None
 
 
+class Rehearsal(Strict):
+    """How a coarse model of the ply fared under an option's grip layout (`pipeline.physics.grasps`):
+    lifted from the table, hung, laid down on the form, settled. Predictions, not the simulation's figures."""
+
+    sag_mm: float = Field(description="lowest free particle below the grippers' plane while carried")
+    max_strain: float = Field(description="largest yarn stretch while held (fraction)")
+    max_load_N: float = Field(description="largest load on one gripper while carried")
+    placement_mean_mm: float = Field(description="settled particles against their places in the form: mean")
+    placement_max_mm: float = Field(description="…and worst")
+    folded_triangles: int = Field(description="triangles of the laid coarse ply turned over")
+    particles: int
+
+    @property
+    def cost(self) -> float:
+        """How a layout ranks (lower is better): 1 mm of mean placement error weighs as 10 mm of
+        the worst node's, 100 mm of sag and 1 % of strain."""
+        return (self.placement_mean_mm + 0.1 * self.placement_max_mm + 0.01 * self.sag_mm
+                + 100.0 * self.max_strain)
+
+
 class Option(Strict):
     id: str
     robots: list[str]
     grips: list[Grip]
     spacing_mm: Optional[float] = Field(None, description="distance between the grip points of a team (flat)")
+    layout: Optional[str] = Field(None, description="the grip layout's name (`pipeline.cell.candidates`)")
+    rehearsal: Optional[Rehearsal] = Field(None, description="the coarse model's figures of this layout")
     unheld_flap_mm: Optional[float] = Field(
         None,
         description="largest flat distance from the ply's material to what the grips hold (the convex hull of "

@@ -24,6 +24,15 @@ For each ply:
    no single robot takes it (or none that does reaches it), for every pair of robots.
    Every grip on material (``candidates``).
 4. Poses and reach (``poses``): an option that a robot does not reach is dropped with the reason.
+5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
+   `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each layout
+   left is rehearsed; one that tears the ply away (strain over the material's limit, a load over
+   the weaker gripper's holding force) or folds it is dropped with that reason, and of a team's
+   layouts (its rims along the mold axis, and across it) the one of least `Rehearsal.cost` is
+   kept (the rims along the axis unless the other is better by `LAYOUT_MARGIN`). A ply whose single robots' layouts all fail is offered to teams. A ply that every
+   layout tears away is infeasible; one that every layout folds (and none tears) keeps the
+   folding layouts of least cost, with a warning: the mounted grippers leave no better choice,
+   and the simulation will show the fold.
 
 A ply left with no option gets ``infeasible_reason``; when a gripper of the
 library that the cell does not mount could take it, the reason says so. A ply that
@@ -32,13 +41,15 @@ will slide down the form once released (``pipeline.cell.hold``) is a warning.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import partial
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
-from pipeline.artifacts import PliesArtifact, Ply, PlyAssignment, TablePlacement
+from pipeline.artifacts import MaterialProps, Option, PliesArtifact, Ply, PlyAssignment, Rehearsal, TablePlacement
 from pipeline.cell import grippers as rules
 from pipeline.cell.candidates import library_gripper_that_takes, single_candidates, team_candidates
 from pipeline.cell.form import PlyForm, footprint, table_fault, table_placement
@@ -50,7 +61,11 @@ from pipeline.cell.robot import RobotKinematics
 from pipeline.progress import ProgressFn, progress_or_silent
 
 # footprint lives in pipeline.cell.form; it stays importable from here, where its callers import it
-__all__ = ["Assignment", "assign", "assign_ply", "robots_by_side", "footprint"]
+__all__ = ["Assignment", "assign", "assign_ply", "robots_by_side", "footprint", "Rehearse", "rehearsal_fault"]
+
+Rehearse = Callable[[PlyForm, Option, MaterialProps, TablePlacement, Cell], Rehearsal]
+"""How the assignment rehearses a layout: ``(form, option, material, table, cell) -> Rehearsal``
+(`pipeline.physics.grasps.rehearse_option`; the cell package itself runs no physics)."""
 
 
 @dataclass
@@ -90,6 +105,85 @@ def robots_by_side(form: PlyForm, cell: Cell, mold: Mold,
     return near, far
 
 
+FOLD_TRIANGLES = 2
+"""A rehearsal folds the ply when at least this many triangles of the coarse ply turn over: a single
+one is a corner of the 100 mm mesh flicked up, too small a thing for the coarse model to call."""
+
+
+def folds(rehearsal: Rehearsal) -> bool:
+    return rehearsal.folded_triangles >= FOLD_TRIANGLES
+
+
+def rehearsal_fault(rehearsal: Rehearsal, material: MaterialProps, grippers) -> Optional[str]:
+    """Why a rehearsed layout does not carry the ply within limits (one phrase), or None: it tears
+    away (strain over the material's ``max_strain``, a load over the weakest of ``grippers``'
+    ``holding_force_N``) or it folds when laid (`folds`)."""
+    weakest = min(g.holding_force_N for g in grippers)
+    if rehearsal.max_strain > material.max_strain:
+        return f"it tears away (strain {rehearsal.max_strain:.2%}, the material holds {material.max_strain:.2%})"
+    if rehearsal.max_load_N > weakest:
+        return f"it tears away ({rehearsal.max_load_N:.0f} N on a gripper that holds {weakest:.0f} N)"
+    if folds(rehearsal):
+        return (f"it folds when laid ({rehearsal.folded_triangles} triangles of the coarse ply turned over, "
+                f"{rehearsal.placement_max_mm:.0f} mm off at worst)")
+    return None
+
+
+def _layout_key(option: Option) -> tuple:
+    """What makes two options the same layout for the cloth: each grip's gripper, centre and axis
+    (either way along it: the bar is symmetric), whichever robot holds it."""
+    return tuple(sorted((g.gripper, *np.round(g.grip_point_2d, 3),
+                         *np.round(np.abs(g.grip_axis_2d or (1.0, 0.0)), 6)) for g in option.grips))
+
+
+LAYOUT_MARGIN = 1.0
+"""A later layout of the same robots replaces an earlier one only when its `Rehearsal.cost` is lower
+by more than this (1 mm of predicted mean placement error, or its worth in sag or strain): the
+layouts are listed in the order of preference (a team's rims along the mold axis first, where the
+two wrists keep apart best), and a coarse model's small differences decide nothing."""
+
+
+def least_cost(options: list[Option]) -> list[Option]:
+    """Of several options of the same robots (layouts), the one of least `Rehearsal.cost` (an earlier
+    one unless a later one is cheaper by `LAYOUT_MARGIN`), in the given order."""
+    best: dict[str, Option] = {}
+    for option in options:
+        if option.id not in best or option.rehearsal.cost < best[option.id].rehearsal.cost - LAYOUT_MARGIN:
+            best[option.id] = option
+    return [o for o in options if best.get(o.id) is o]
+
+
+def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm, material: MaterialProps,
+              table: TablePlacement, cell: Cell, memo: Optional[dict] = None
+              ) -> tuple[list[Option], list[str], list[Option]]:
+    """(options kept, dropped, folding): each option rehearsed (its figures in ``rehearsal``; the
+    same layout held by other robots only once, through ``memo``); those whose layout fails
+    (`rehearsal_fault`) dropped with the reason, and those of them that only fold (no tear-away)
+    also returned as ``folding``; of several options of the same robots the one of least
+    `Rehearsal.cost` kept. Without ``rehearse``: the options as they are."""
+    if rehearse is None:
+        return options, [], []
+    memo = {} if memo is None else memo
+    missing = {}
+    for option in options:
+        missing.setdefault(_layout_key(option), option)
+    missing = {key: option for key, option in missing.items() if key not in memo}
+    # the layouts side by side, one per core (the cloth's substeps release the GIL)
+    with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
+        memo.update(zip(missing, pool.map(lambda o: rehearse(form, o, material, table, cell), missing.values())))
+    kept, dropped, folding = [], [], []
+    for option in options:
+        option.rehearsal = memo[_layout_key(option)]
+        fault = rehearsal_fault(option.rehearsal, material, [cell.gripper(g.gripper) for g in option.grips])
+        if fault is None:
+            kept.append(option)
+            continue
+        dropped.append(f"{option.id} ({option.layout}): {fault}")
+        if folds(option.rehearsal) and not fault.startswith("it tears"):
+            folding.append(option)
+    return least_cost(kept), dropped, folding
+
+
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
     return PlyAssignment(name=ply.name, options=[], infeasible_reason=reason, dropped=list(dropped), table=table)
 
@@ -106,7 +200,8 @@ def _far_not_offered(far: list[RobotSpec]) -> list[str]:
     ]
 
 
-def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dict[str, RobotKinematics]) -> PlyAssignment:
+def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dict[str, RobotKinematics],
+               rehearse: Optional[Rehearse] = None) -> PlyAssignment:
     """Options for one ply (see the module docstring)."""
     if ply.curvature.class_ == "double":
         return _infeasible(ply, "doubly curved: every gripper of the cell and the library follows one curvature at most")
@@ -121,8 +216,20 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     fault = table_fault(form, cell.spec.table, table)
     if fault:
         return _infeasible(ply, fault)
-    offered = partial(reachable_options, form, table=table, thickness_mm=material.thickness_mm, kins=kins,
-                      approach_m=cell.spec.approach_mm / 1000.0)
+    reachable = partial(reachable_options, form, table=table, thickness_mm=material.thickness_mm, kins=kins,
+                        approach_m=cell.spec.approach_mm / 1000.0)
+
+    rehearsal_dropped: set[str] = set()
+    folding: list[Option] = []
+    memo: dict = {}
+
+    def offered(candidates):
+        options, dropped = reachable(candidates)
+        options, failed, folds = rehearsed(options, rehearse, form, material, table, cell, memo)
+        rehearsal_dropped.update(failed)
+        folding.extend(folds)
+        return options, dropped + failed
+
     near, far = robots_by_side(form, cell, mold, kins)
     singles, single_faults = single_candidates(form, near, material, mass_kg, cell)
     options, dropped = offered(singles)
@@ -136,7 +243,8 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     # a team when no single robot takes the ply, or none of those that do reaches it
     teams, team_faults = [], []
     if not options:
-        teams, team_faults = team_candidates(form, material, mass_kg, cell, axis_2d, kins)
+        layouts = (False, True) if rehearse is not None else (False,)
+        teams, team_faults = team_candidates(form, material, mass_kg, cell, axis_2d, kins, layouts)
         options, team_dropped = offered(teams)
         dropped += team_dropped
     if not singles and not teams:
@@ -148,8 +256,13 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
         if spare is not None:
             reason += f"; the library's {rules.describe(spare)} could; mount it in the cell"
         return _infeasible(ply, reason, table)
+    if not options and folding:   # every layout folds it, none tears it: the least bad, with a warning
+        options = least_cost(folding)
     if not options:
-        return _infeasible(ply, "no reachable option: " + "; ".join(dropped), table, dropped)
+        failed = [d for d in dropped if d in rehearsal_dropped]
+        what = "no grip layout carries it within limits" if failed and len(failed) == len(dropped) else \
+            "no reachable option"
+        return _infeasible(ply, f"{what}: " + "; ".join(dropped), table, dropped)
     return PlyAssignment(name=ply.name, options=options, dropped=dropped, table=table)
 
 
@@ -159,15 +272,31 @@ def assign(
     *,
     kinematics: Optional[dict[str, RobotKinematics]] = None,
     progress: Optional[ProgressFn] = None,
+    rehearse: Optional[Rehearse] = None,
 ) -> Assignment:
-    """Place the mold and find every ply's options; infeasible plies carry their reason."""
+    """Place the mold and find every ply's options; infeasible plies carry their reason. With
+    ``rehearse``, every layout is rehearsed and chosen by it (step 5 of the module docstring)."""
     progress = progress_or_silent(progress)
     kins = kinematics or {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
     mold = place_mold(plies, cell.spec.mold)
     result = []
     for k, ply in enumerate(plies.plies):
         progress("assign plies", k, len(plies.plies))
-        result.append(assign_ply(ply, plies, cell, mold, kins))
+        result.append(assign_ply(ply, plies, cell, mold, kins, rehearse))
     progress("assign plies", len(plies.plies), len(plies.plies))
     return Assignment(mold=mold, robots=[r.name for r in cell.spec.robots], plies=result,
-                      warnings=slide_warnings(plies, mold.X_CP[:3, :3]))
+                      warnings=fold_warnings(result) + slide_warnings(plies, mold.X_CP[:3, :3]))
+
+
+def fold_warnings(plies: list[PlyAssignment]) -> list[str]:
+    """One line per ply whose every option folds it in its rehearsal (kept for want of a better layout)."""
+    warnings = []
+    for ply in plies:
+        rehearsals = [o.rehearsal for o in ply.options]
+        if rehearsals and all(r is not None and folds(r) for r in rehearsals):
+            best = min(rehearsals, key=lambda r: r.cost)
+            warnings.append(f"{ply.name}: every grip layout of the cell folds it when laid (at best "
+                            f"{best.folded_triangles} triangles of the coarse model turned over, "
+                            f"{best.placement_max_mm:.0f} mm off); expect a fold: it needs more grips than "
+                            f"the cell's two bars")
+    return warnings

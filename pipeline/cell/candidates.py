@@ -7,7 +7,9 @@ rules that make or refuse one (the gripper rules themselves are in ``pipeline.ce
   ply alone, along the minimum rectangle's long side.
 * Team (:func:`team_candidates`), for every pair of robots: one gripper on each of the two
   rectangle sides nearest to parallel with the mold axis (the long sides when both are within
-  ``NEAR_45_DEG`` of 45°, :func:`team_rims`), each along the ply's own rim on that side
+  ``NEAR_45_DEG`` of 45°, :func:`team_rims`), and as a second layout on the other two sides
+  (``across``: the bars across the mold axis, bending along its arc; `TEAM_LAYOUTS`), each along
+  the ply's own rim on that side
   (:func:`rim_line`: a trapezoid's slanted rim, not the rectangle's side, so no corner is left
   beyond the bar), its centre line ``rim_inset`` × span (at least half a gripper width) in from
   the rim; each robot takes the rim nearer its rail.
@@ -47,15 +49,22 @@ RIM_EDGE_DEG = 15.0
 RIM_TILT_DEG = 20.0
 
 
+TEAM_LAYOUTS = {False: "rims along the mold axis", True: "rims across the mold axis"}
+"""A team's layouts, by ``across``: how `Option.layout` names them."""
+SINGLE_LAYOUT = "bar along the long side"
+
+
 @dataclass
 class Candidate:
-    """An option before poses: robots with their grippers, grip centres (2,) and unit axes (2,) (flat, mm)."""
+    """An option before poses: robots with their grippers, grip centres (2,) and unit axes (2,) (flat, mm),
+    and the layout's name (`TEAM_LAYOUTS`, `SINGLE_LAYOUT`)."""
 
     robots: list[str]
     grippers: list[GripperSpec]
     centres: list[np.ndarray]
     axes: list[np.ndarray]
     spacing_mm: Optional[float] = None
+    layout: str = SINGLE_LAYOUT
 
 
 # --------------------------------------------------------------------------- grips on material
@@ -161,18 +170,20 @@ def single_candidates(form: PlyForm, robots: list[RobotSpec], material: Material
 # --------------------------------------------------------------------------- two robots
 
 
-def team_rims(form: PlyForm, axis_2d: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """(rim direction (2,), length along it, span across it) of the rectangle sides a team holds."""
+def team_rims(form: PlyForm, axis_2d: np.ndarray, across: bool = False) -> tuple[np.ndarray, float, float]:
+    """(rim direction (2,), length along it, span across it) of the rectangle sides a team holds:
+    those nearest to parallel with the mold axis, or with ``across`` the other two."""
     angle = np.degrees(np.arccos(min(1.0, abs(float(form.long_dir @ axis_2d)))))
-    if angle <= 45.0 + NEAR_45_DEG:
+    if (angle <= 45.0 + NEAR_45_DEG) != across:
         return form.long_dir, form.rect_long, form.rect_short
     return form.short_dir, form.rect_short, form.rect_long
 
 
-def team_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, cell: Cell, axis_2d: np.ndarray) -> Optional[str]:
+def team_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, cell: Cell, axis_2d: np.ndarray,
+               across: bool = False) -> Optional[str]:
     """Why ``g`` cannot hold a rim of the ply in a team (material, size along the rim, curvature), or None."""
     spec = cell.spec.assign
-    direction, length, _ = team_rims(form, axis_2d)
+    direction, length, _ = team_rims(form, axis_2d, across)
     kappa = form.curvatures(form.rect_center, direction)
     return (
         rules.material_fault(g, material)
@@ -231,20 +242,20 @@ def rim_line(form: PlyForm, direction: np.ndarray, sign: float, span: float, edg
 
 def team_candidate(
     form: PlyForm, pair: tuple[str, str], gs: tuple[GripperSpec, GripperSpec], cell: Cell, axis_2d: np.ndarray,
-    kins: dict[str, RobotKinematics],
+    kins: dict[str, RobotKinematics], across: bool = False,
 ) -> Candidate | str:
-    """One gripper per rim; on a non-convex ply a grip may move inward (up to one more inset,
-    then, if still off material, up to 35 % of the span) until its footprint is on material."""
+    """One gripper per rim (`team_rims`); on a non-convex ply a grip may move inward (up to one more
+    inset, then, if still off material, up to 35 % of the span) until its footprint is on material."""
     inset = cell.spec.assign.rim_inset
-    direction, length, span = team_rims(form, axis_2d)
-    across = np.array([-direction[1], direction[0]])
+    direction, length, span = team_rims(form, axis_2d, across)
+    sideways = np.array([-direction[1], direction[0]])
     centres, axes = [], []
     for sign, g in zip((-1.0, 1.0), gs):
         edge = max(inset * span, 0.5 * g.width_mm)  # the bar stays within the rim
         along, nominal = rim_line(form, direction, sign, span, edge, g.length_mm)
         kappa = form.curvatures(nominal, along)
         if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then
-            along, nominal = direction, form.rect_center + sign * (0.5 * span - edge) * across
+            along, nominal = direction, form.rect_center + sign * (0.5 * span - edge) * sideways
         for reach in (inset, 0.35 - inset):
             inward = np.linspace(0.0, -sign * reach * span, 3 if reach == inset else 8)
             centre, coverage = place_on_material(form, nominal, along, g, length, inward)
@@ -265,7 +276,7 @@ def team_candidate(
     staggered = stagger(form, centres, axes, list(gs), length, cell.spec.assign.min_team_spacing_mm)
     spacing = float(np.linalg.norm(centres[0] - centres[1]))  # between the grip lines, before the stagger
     form.prefetch(staggered)
-    return Candidate([a, b], list(gs), staggered, axes, spacing)
+    return Candidate([a, b], list(gs), staggered, axes, spacing, TEAM_LAYOUTS[across])
 
 
 def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs: list[GripperSpec],
@@ -291,12 +302,12 @@ def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs
 
 
 def _rim_gripper(form: PlyForm, robot: RobotSpec, material: MaterialProps, cell: Cell,
-                 axis_2d: np.ndarray) -> tuple[Optional[GripperSpec], list[str]]:
+                 axis_2d: np.ndarray, across: bool = False) -> tuple[Optional[GripperSpec], list[str]]:
     """(the first gripper mounted on ``robot`` that may hold a rim of the ply, the faults of those before it)."""
     faults = []
     for name in robot.grippers:
         g = cell.gripper(name)
-        fault = team_fault(form, g, material, cell, axis_2d)
+        fault = team_fault(form, g, material, cell, axis_2d, across)
         if fault is None:
             return g, faults
         faults.append(fault)
@@ -304,22 +315,29 @@ def _rim_gripper(form: PlyForm, robot: RobotSpec, material: MaterialProps, cell:
 
 
 def team_candidates(form: PlyForm, material: MaterialProps, mass_kg: float, cell: Cell, axis_2d: np.ndarray,
-                    kins: dict[str, RobotKinematics]) -> tuple[list[Candidate], list[str]]:
-    """(candidates, faults) of every pair of the cell's robots, each robot with its first mounted
-    gripper that may hold a rim, the pair within the weight rule, both grips on material."""
+                    kins: dict[str, RobotKinematics], layouts=(False,)) -> tuple[list[Candidate], list[str]]:
+    """(candidates, faults) of every pair of the cell's robots in each of ``layouts`` (``across``
+    of `team_rims`: by default only the rims along the mold axis), each robot with its first
+    mounted gripper that may hold a rim, the pair within the weight rule, both grips on material.
+    A fault of a layout other than the first is prefixed with its name."""
     candidates, faults = [], []
-    for a, b in combinations(cell.spec.robots, 2):
-        g_a, faults_a = _rim_gripper(form, a, material, cell, axis_2d)
-        g_b, faults_b = _rim_gripper(form, b, material, cell, axis_2d)
-        faults += faults_a + faults_b
-        if g_a is None or g_b is None:
-            continue
-        fault = rules.weight_fault([g_a, g_b], mass_kg, cell.spec.assign)
-        if fault:
-            faults.append(fault)
-            continue
-        found = team_candidate(form, (a.name, b.name), (g_a, g_b), cell, axis_2d, kins)
-        (candidates if isinstance(found, Candidate) else faults).append(found)
+    for across in layouts:
+        prefix = "" if across == layouts[0] else f"{TEAM_LAYOUTS[across]}: "
+        for a, b in combinations(cell.spec.robots, 2):
+            g_a, faults_a = _rim_gripper(form, a, material, cell, axis_2d, across)
+            g_b, faults_b = _rim_gripper(form, b, material, cell, axis_2d, across)
+            faults += [prefix + f for f in faults_a + faults_b]
+            if g_a is None or g_b is None:
+                continue
+            fault = rules.weight_fault([g_a, g_b], mass_kg, cell.spec.assign)
+            if fault:
+                faults.append(prefix + fault)
+                continue
+            found = team_candidate(form, (a.name, b.name), (g_a, g_b), cell, axis_2d, kins, across)
+            if isinstance(found, Candidate):
+                candidates.append(found)
+            else:
+                faults.append(prefix + found)
     return candidates, faults
 
 

@@ -136,7 +136,7 @@ def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: 
             )
         )
     return Option(id="+".join(cand.robots), robots=cand.robots, grips=grips, spacing_mm=cand.spacing_mm,
-                  unheld_flap_mm=round(unheld_flap_mm(form, cand), 1))
+                  unheld_flap_mm=round(unheld_flap_mm(form, cand), 1), layout=cand.layout)
 
 
 def reachable_options(form: PlyForm, candidates: list[Candidate], table: TablePlacement, thickness_mm: float,

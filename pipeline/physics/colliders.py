@@ -178,6 +178,13 @@ class SurfaceCollider:
         return self.surface.heights(x)
 
 
+def mold_collider(mold) -> SurfaceCollider:
+    """The fabric collider of a placed mold's surface (a `pipeline.cell.mold.Mold`; metres), over the
+    same (s, t) extent as its solid."""
+    return SurfaceCollider(mold.surface_C.scaled(0.001), np.asarray(mold.s_range, float) / 1000.0,
+                           np.asarray(mold.t_range, float) / 1000.0)
+
+
 class PlaneBox(SurfaceCollider):
     """The top of a horizontal box (the pick table): z ≥ ``top_z_m`` over the x/y extents
     (s along x, t along y from the centre)."""

@@ -8,8 +8,8 @@ grippers' forward kinematics and stepped against the table and the `LaidStack` o
 `Process.freeze_if_settled` (a settled ply frozen into the stack) and `Process.sample_collisions`
 (robots set kinematically in the PyBullet `Scene`: their contacts with each other, the mold, the
 table and the floor, a robot link near a held ply's cloth, and the clearance between the robots);
-frames go to `pipeline.physics.video.Recorder`. Also owns the mold as the physics sees it
-(`mold_collider`, `mold_solid_m`). Hands on a `SimulationResult` (outcomes in mm like the
+frames go to `pipeline.physics.video.Recorder`. Also owns the mold's solid as the physics sees it
+(`mold_solid_m`; its fabric collider is `pipeline.physics.colliders.mold_collider`). Hands on a `SimulationResult` (outcomes in mm like the
 artifacts, the robots' smallest distance and its time series, and the `Choreography` played with
 the robots' joint names, from which `pipeline.physics.program` samples the robot program). A cloth
 that blows up raises
@@ -45,13 +45,13 @@ from pipeline.cell.motion import MOLD_MESH_EDGE_MM, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible, InternalFault
 from pipeline.physics.choreography import ActionError, Choreographer, Choreography, selected_actions
-from pipeline.physics.colliders import LaidStack, PlaneBox, SurfaceCollider
+from pipeline.physics.colliders import LaidStack, PlaneBox, mold_collider
 from pipeline.physics.plies import SETTLE_MAX_S, PlyState, make_ply_state
 from pipeline.physics.scene import Scene
 from pipeline.physics.video import Recorder
 from pipeline.progress import ProgressFn, no_progress
 
-__all__ = ["simulate", "SimulationResult", "SimulationDiverged", "ActionError", "mold_collider", "mold_solid_m"]
+__all__ = ["simulate", "SimulationResult", "SimulationDiverged", "ActionError", "mold_solid_m"]
 
 FRAME_DT_S = 1.0 / 60.0
 """Process-clock tick: cloth steps (which substep internally, see fabric) and gripper drive."""
@@ -73,12 +73,6 @@ class SimulationDiverged(Infeasible):
 
 
 # --------------------------------------------------------------------------- the mold, for the physics
-
-
-def mold_collider(mold: Mold) -> SurfaceCollider:
-    """The fabric collider of the mold's surface (metres), over the same (s, t) extent as its solid."""
-    return SurfaceCollider(mold.surface_C.scaled(0.001), np.asarray(mold.s_range, float) / 1000.0,
-                           np.asarray(mold.t_range, float) / 1000.0)
 
 
 def mold_solid_m(mold: Mold) -> tuple[np.ndarray, np.ndarray]:

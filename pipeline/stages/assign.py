@@ -2,7 +2,9 @@
 
 Place the mold in the cell, choose for every ply its gripper options (a single
 robot or a two-robot team), compute the pick and drop poses and check that the
-robots reach them (pinocchio IK). The work is in ``pipeline.cell.assign``.
+robots reach them (pinocchio IK), and rehearse each grip layout on a coarse cloth
+(``pipeline.physics.grasps``) to keep the one that lays the ply best and drop those
+that tear or fold it. The work is in ``pipeline.cell.assign``.
 
 A ply with no option makes the stage fail with exit 3 (``Infeasible``), naming
 every such ply and its reason, and writing nothing: a failing stage leaves no
@@ -21,6 +23,7 @@ from pipeline.cell.assign import assign
 from pipeline.cell.model import load_cell
 from pipeline.cell.model import Cell
 from pipeline.errors import BadInput, Infeasible
+from pipeline.physics.grasps import rehearse_option
 from pipeline.progress import ProgressFn
 from pipeline.runfiles import input_ref, load_artifact, sha256_file, staged_outputs
 
@@ -62,7 +65,7 @@ def run(run_dir: Path, cell: Optional[Path] = None, progress: Optional[ProgressF
     recorded = params(cell)
     loaded = load_cell(resources.resolve_name(recorded["cell"]))
     with staged_outputs(run_dir, "assignment.json") as out:
-        result = assign(plies, loaded, progress=progress)
+        result = assign(plies, loaded, progress=progress, rehearse=rehearse_option)
         if result.infeasible:
             listing = "; ".join(f"{p.name!r}: {p.infeasible_reason}" for p in result.infeasible)
             raise Infeasible(f"{len(result.infeasible)} of {len(result.plies)} plies have no gripper option: {listing}",

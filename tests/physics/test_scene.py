@@ -11,7 +11,8 @@ from pipeline.cell.robot import RobotKinematics
 from pipeline.physics import video as vid
 from pipeline.physics.bullet import pybullet
 from pipeline.physics.scene import Scene
-from pipeline.physics.simulator import _Collisions, mold_collider, mold_solid_m
+from pipeline.physics.colliders import mold_collider
+from pipeline.physics.simulator import _Collisions, mold_solid_m
 from factories.sims import plies_artifact
 
 

@@ -138,6 +138,17 @@ class Cloth:
         self._x_prev = self.x.copy()
         self._origin = self.x.mean(axis=0)
 
+    def move_rigidly(self, R: np.ndarray, t: np.ndarray) -> None:
+        """x ← R x + t for every particle and every grip's pin targets, at rest (v = 0): the ply and
+        what holds it carried somewhere else in no time (a coarse model's shortcut)."""
+        R, t = np.asarray(R, dtype=float), np.asarray(t, dtype=float)
+        self.x = self.x @ R.T + t
+        self.v = np.zeros_like(self.x)
+        self._x_prev = self.x.copy()
+        for grip in self._grips.values():
+            grip["from"] = grip["from"] @ R.T + t
+            grip["to"] = grip["to"] @ R.T + t
+
     def interpolate(self, values: np.ndarray) -> np.ndarray:
         """A per-node field of the source mesh (n_src, k) → (p, k) at the particles (barycentric)."""
         values = np.asarray(values, dtype=float)

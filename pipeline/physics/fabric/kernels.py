@@ -200,7 +200,7 @@ def _velocities(x, x_prev, v, w, inv_h, n_hit):
             n_hit[i, 0] = 0.0; n_hit[i, 1] = 0.0; n_hit[i, 2] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)   # nogil: cloths in threads step in parallel (the assignment's rehearsals)
 def run_substeps(x, v, x_prev, w, n, h, gx, gy, gz, damp, edges, rest, alpha_e, stencils, K, alpha_b,
                  iterations, bend_iterations, force, pin_idx, pin_from, pin_to, mu, tack, offset, kinds, params,
                  raster_flat, raster_meta, hit_count, n_hit, self_d, rest_xy, self_exclude2, bucket_start,

@@ -1,0 +1,209 @@
+"""A grip layout rehearsed on a coarse cloth: pick, hang, lay down, settle, in about a tenth of a second.
+
+The assignment (`pipeline.cell.assign`) compares the grip layouts it could give a ply by how a
+simplified model of the ply fares under each (the idea of goal-conditioned model simplification:
+a coarse mass-spring model to choose grasps fast, the full model as the check, paper 000 of
+``shared/papers``). The model is the project's own particle cloth (`pipeline.physics.fabric`) on a
+coarse mesh with coarse substeps (`COARSE`); the motion is the process reduced to
+its mechanics, without robots:
+
+1. the flat ply on the table (its `TablePlacement`), the bars' footprints pinned;
+2. lift `LIFT_M` straight up, a team closing to its carry spacing on the way; hang `HANG_S`
+   (sag, strain and each bar's load measured, as the simulation measures them in transport);
+3. the hanging ply moved rigidly (the fit of the pinned particles onto their places in the form)
+   to `APPROACH_M` plus its sag above its place, along the form's mean normal under the bars (so
+   nothing of it is in the form yet), and left to swing in `SWING_S`;
+4. the bars lowered onto their places (`DESCENT_S` per `APPROACH_M`; a team going from carry to
+   drop spacing as it descends; a deformable bar bending onto the form), pressed, released; the
+   ply settles `SETTLE_S` on the mold's surface (no plies below) with its friction and tack;
+5. the predicted placement error (the particles against their places), folds (triangles turned
+   over) and the figures of step 2 (strain and loads as held over two frames in a row, `_sustained`):
+   a `Rehearsal`.
+
+The figures are predictions on a coarse model: good enough to tell a layout that leaves a flap to
+fold, tears the ply or drags it from one that lays it flat (errors of tens of millimetres against
+a few), not to replace the simulation's millimetres. bench/bench_assign.py measures its time per
+ply and checks its choices against the full model. No pybullet here; positions in metres in the
+cell frame C, flat pattern in mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from pipeline.artifacts import MaterialProps, Option, Rehearsal, TablePlacement
+from pipeline.cell.form import PlyForm
+from pipeline.cell.model import Cell, TableSpec
+from pipeline.cell.mold import Mold
+from pipeline.cell.motion import carry_spacing_mm
+from pipeline.geometry.pose import apply, pose_m_from_mm
+from pipeline.physics import laid
+from pipeline.physics.colliders import PlaneBox, mold_collider
+from pipeline.physics.fabric import Cloth, FabricMaterial
+
+@dataclass(frozen=True)
+class ClothModel:
+    """The cloth's discretisation: particle spacing (mm), substeps while held and while free (s),
+    air damping (1/s)."""
+
+    resolution_mm: float
+    substep_s: float
+    free_substep_s: float
+    damping_per_s: float
+
+
+COARSE = ClothModel(100.0, 1.0 / 1200.0, 1.0 / 300.0, 2.0)
+"""The rehearsal's cloth: coarser than the simulation's in space and time, and more damped, so
+that each phase reaches its equilibrium in the short time it is given."""
+FULL = ClothModel(60.0, 1.0 / 2400.0, 1.0 / 600.0, 0.5)
+"""The simulation's cloth (`pipeline.physics.plies.RESOLUTION_MM`, `Cloth`'s defaults): what
+bench/bench_rehearse.py checks the coarse model's choices against."""
+STEP_S = 0.05
+"""The rehearsal's frame: pins are driven and figures measured every STEP_S."""
+LIFT_M, LIFT_S, HANG_S = 0.3, 1.0, 0.5
+APPROACH_M, SWING_S, DESCENT_S, PRESS_S, SETTLE_S = 0.1, 0.4, 0.4, 0.2, 1.0
+
+
+@dataclass(frozen=True)
+class HeldBar:
+    """One gripper of a layout: its footprint on the flat ply (centre (2,) mm and unit axis (2,) in
+    the flat frame, ``length_mm`` along it, ``width_mm`` across), where its centre lands in the cell
+    (``drop_C_mm``, the drop TCP's position) and whether it bends onto the form (a snake bar) or
+    lays its footprint down as a rigid body."""
+
+    centre_2d_mm: tuple[float, float]
+    axis_2d: tuple[float, float]
+    length_mm: float
+    width_mm: float
+    drop_C_mm: tuple[float, float, float]
+    deformable: bool = True
+
+
+def _fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R (3, 3), t (3,)) of the rigid motion that best moves the points ``a`` (k, 3) onto ``b`` (Kabsch)."""
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    u, _, vt = np.linalg.svd((a - ca).T @ (b - cb))
+    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    R = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return R, cb - R @ ca
+
+
+def _at_spacing(groups: list[np.ndarray], centres: np.ndarray, spacing_m: Optional[float]) -> list[np.ndarray]:
+    """Two pin groups moved as their bars' ``centres`` (2, 3) are to lie ``spacing_m`` apart: each
+    along the line between the centres by half the difference (`pipeline.cell.motion.at_spacing`);
+    unchanged for one group or None."""
+    if spacing_m is None or len(groups) != 2:
+        return groups
+    d = centres[1] - centres[0]
+    distance = float(np.linalg.norm(d))
+    if distance < 1e-9:
+        return groups
+    shift = 0.5 * (distance - spacing_m) * d / distance
+    return [groups[0] + shift, groups[1] - shift]
+
+
+def _sustained(values: list[float]) -> float:
+    """The largest value held over two frames in a row (`STEP_S` apart): a coarse cloth snaps for a
+    frame where a ply peels off the table or a flap swings through, which tears nothing."""
+    v = np.asarray(values, float)
+    if len(v) < 2:
+        return float(v.max(initial=0.0))
+    return float(np.minimum(v[:-1], v[1:]).max())
+
+
+def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarray, mold: Mold,
+             material: FabricMaterial, bars: Sequence[HeldBar], X_CF_mm: np.ndarray, table: TableSpec,
+             carry_spacing_mm: Optional[float] = None, model: ClothModel = COARSE) -> Rehearsal:
+    """Rehearse one layout (see the module docstring): the ply's flat mesh (``nodes_2d_mm`` (n, 2),
+    ``triangles``), its place in the cell (``goal_C_mm`` (n, 3): ``Mesh_3D`` through the mold's
+    X_CP), the placed ``mold``, the ``bars`` of the layout, the flat pattern's pose on the table
+    (``X_CF_mm``, `TablePlacement.X_CF_mm`) on the cell's ``table``, and a team's carry spacing (mm,
+    between the bars' centre lines; None: the grip spacing): a `Rehearsal` on the cloth ``model``."""
+    cloth = Cloth(nodes_2d_mm, triangles, material, model.resolution_mm, substep_s=model.substep_s,
+                  free_substep_s=model.free_substep_s, damping_per_s=model.damping_per_s)
+    X_CF = pose_m_from_mm(X_CF_mm[:3, 3], X_CF_mm[:3, :3])
+    p_CF = X_CF[:3, 3].copy()
+    p_CF[2] = table.top_z / 1000.0 + 0.5 * material.thickness_m
+    cloth.lay_flat(X_CF[:3, :3], p_CF)
+    goal = cloth.interpolate(np.asarray(goal_C_mm, float) / 1000.0)
+    collider = mold_collider(mold)
+    table_top = PlaneBox(np.asarray(table.center, float) / 1000.0, np.asarray(table.size, float) / 1000.0,
+                         table.top_z / 1000.0)
+    # the model has no plies below: its ply's place is on the mold itself, at mid-thickness
+    surface = collider.surface
+    goal = surface.points(surface.st(goal), 0.5 * material.thickness_m)
+    keys = [f"bar{k}" for k in range(len(bars))]
+    pins = [cloth.grasp(key, np.eye(4), bar.centre_2d_mm, bar.axis_2d, bar.length_mm, bar.width_mm)
+            for key, bar in zip(keys, bars)]
+    spacing_m = None if carry_spacing_mm is None else carry_spacing_mm / 1000.0
+    sag, strains, loads = 0.0, [], []
+
+    def move(targets_from: list[np.ndarray], targets_to: list[np.ndarray], seconds: float, measure: str = ""):
+        """Drive the pins from ``targets_from`` to ``targets_to`` in ``seconds``; measure the strain
+        (``measure`` "strain"), and the sag and loads too ("transport"), as the simulation does."""
+        nonlocal sag
+        frames = max(1, int(round(seconds / STEP_S)))
+        for f in range(1, frames + 1):
+            s = f / frames
+            s = s * s * (3.0 - 2.0 * s)      # at rest at both ends
+            for key, a, b in zip(keys, targets_from, targets_to):
+                cloth.drive_points(key, a + s * (b - a))
+            cloth.step(seconds / frames, [table_top, collider])
+            if measure:
+                strains.append(cloth.max_strain())
+            if measure == "transport":
+                sag = max(sag, cloth.sag_mm())
+                loads.append(max(cloth.gripper_loads_N().values()))
+
+    on_table = [cloth.x[idx].copy() for idx in pins]
+    up = np.array([0.0, 0.0, LIFT_M])
+    picked = np.array([apply(X_CF, [*bar.centre_2d_mm, 0.0]) / 1000.0 for bar in bars])  # on the table, m
+    dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
+    lifted = _at_spacing([p + up for p in on_table], picked, spacing_m)
+    move(on_table, lifted, LIFT_S, "transport")
+    move(lifted, lifted, HANG_S, "transport")
+
+    places = []
+    for idx, flat, bar in zip(pins, on_table, bars):
+        if bar.deformable:      # bent onto the form
+            places.append(goal[idx])
+        else:                   # a rigid footprint, fitted onto its place
+            R, t = _fit(flat, goal[idx])
+            places.append(flat @ R.T + t)
+    normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
+    high = APPROACH_M + sag / 1000.0     # the hanging ply clear of the form
+    above = _at_spacing([p + high * normal for p in places], dropped, spacing_m)
+    R, t = _fit(np.concatenate(lifted), np.concatenate(above))
+    cloth.move_rigidly(R, t)
+    moved = [p @ R.T + t for p in lifted]
+    move(moved, above, SWING_S, "transport")
+    move(above, places, DESCENT_S * high / APPROACH_M, "strain")
+    move(places, places, PRESS_S)
+    for key in keys:
+        cloth.release(key)
+    settle = max(1, int(round(SETTLE_S / STEP_S)))
+    for _ in range(settle):
+        cloth.step(SETTLE_S / settle, [collider])
+    error = np.linalg.norm(cloth.x - goal, axis=1) * 1000.0
+    return Rehearsal(sag_mm=round(sag, 1), max_strain=round(_sustained(strains), 5),
+                     max_load_N=round(_sustained(loads), 1),
+                     placement_mean_mm=round(float(error.mean()), 2), placement_max_mm=round(float(error.max()), 1),
+                     folded_triangles=laid.folds(cloth.uv_mm, cloth.triangles, goal, cloth.x),
+                     particles=cloth.n_particles)
+
+
+def rehearse_option(form: PlyForm, option: Option, material: MaterialProps, table: TablePlacement,
+                    cell: Cell, model: ClothModel = COARSE) -> Rehearsal:
+    """`rehearse` the grip layout of an assignment's ``option`` for the ply of ``form`` (its mesh,
+    its place through the placed mold), of ``material``, laid on the table at ``table`` in ``cell``;
+    a team carried at its `pipeline.cell.motion.carry_spacing_mm`, as the robots carry it."""
+    grippers = [cell.gripper(g.gripper) for g in option.grips]
+    bars = [HeldBar(tuple(g.grip_point_2d), tuple(g.grip_axis_2d or (1.0, 0.0)), spec.length_mm, spec.width_mm,
+                    tuple(g.drop_tcp.position), spec.deformable) for g, spec in zip(option.grips, grippers)]
+    spacing = carry_spacing_mm(option.grips, grippers, form.nodes_2d, material)
+    goal_C_mm = apply(form.mold.X_CP, form.nodes_3d)
+    return rehearse(form.nodes_2d, form.triangles, goal_C_mm, form.mold, FabricMaterial.from_props(material), bars,
+                    table.X_CF_mm(), cell.spec.table, spacing, model)

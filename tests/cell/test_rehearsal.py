@@ -1,0 +1,101 @@
+"""The assignment chooses grip layouts by their rehearsal: drops those that tear or fold, keeps the least cost."""
+
+import pytest
+
+from factories.cells import NCF, make_plies, rectangle
+from pipeline.artifacts import Rehearsal
+from pipeline.cell.assign import assign
+from pipeline.cell.candidates import SINGLE_LAYOUT, TEAM_LAYOUTS
+from pipeline.cell.model import load_cell
+from pipeline.physics.grasps import rehearse_option
+
+
+@pytest.fixture(scope="module")
+def cell():
+    return load_cell()
+
+
+def figures(folded=0, strain=0.005, mean=0.5, sag=100.0) -> Rehearsal:
+    return Rehearsal(sag_mm=sag, max_strain=strain, max_load_N=20.0, placement_mean_mm=mean,
+                     placement_max_mm=300.0 if folded else 2.0, folded_triangles=folded, particles=100)
+
+
+def stub(by_layout: dict):
+    """A rehearsal that answers by the option's layout name (the policy under test, not the cloth)."""
+    seen = []
+
+    def rehearse(form, option, material, table, cell):
+        seen.append((form.ply.name, option.id, option.layout))
+        return by_layout[option.layout]
+    rehearse.seen = seen
+    return rehearse
+
+
+def test_a_strip_longer_than_a_bar_is_carried_by_its_ends_once_the_layout_is_rehearsed(cell):
+    plies = make_plies([rectangle(300, 2600, centre=(0.0, 5000.0))], tool="plane")
+    (unrehearsed,) = assign(plies, cell).plies
+    assert "too large" in unrehearsed.infeasible_reason
+    (ply,) = assign(plies, cell, rehearse=rehearse_option).plies
+    (option,) = ply.options
+    assert option.layout == TEAM_LAYOUTS[True] and option.robots == ["rob1", "rob2"]
+    assert option.rehearsal is not None and option.rehearsal.particles > 0
+    assert option.spacing_mm == pytest.approx(2600 - 2 * 195, abs=1.0)     # the bars across its two ends
+
+
+def test_every_option_carries_its_rehearsal_and_its_layout(cell):
+    plies = make_plies([rectangle(240, 1200), rectangle(1400, 1800, centre=(0.0, 3000.0))])
+    result = assign(plies, cell, rehearse=rehearse_option)
+    single, team = result.plies
+    assert {o.layout for o in single.options} == {SINGLE_LAYOUT} and len(single.options) == 2
+    assert single.options[0].rehearsal == single.options[1].rehearsal   # one layout, rehearsed once for both robots
+    (option,) = team.options
+    assert option.layout in TEAM_LAYOUTS.values() and option.rehearsal.folded_triangles == 0
+    assert option.rehearsal.max_strain < NCF.max_strain
+
+
+def test_a_ply_every_layout_tears_is_infeasible_with_that_reason(cell):
+    brittle = NCF.model_copy(update={"name": "BRITTLE", "max_strain": 1e-5})
+    plies = make_plies([rectangle(1400, 1800)], materials=(brittle,))
+    (ply,) = assign(plies, cell, rehearse=rehearse_option).plies
+    assert ply.options == []
+    assert ply.infeasible_reason.startswith("no grip layout carries it within limits")
+    assert "tears away" in ply.infeasible_reason and TEAM_LAYOUTS[False] in ply.infeasible_reason
+
+
+def test_of_a_team_s_layouts_the_least_cost_is_kept(cell):
+    plies = make_plies([rectangle(1400, 1800)])
+    for better in (False, True):
+        rehearse = stub({TEAM_LAYOUTS[better]: figures(mean=0.3), TEAM_LAYOUTS[not better]: figures(mean=1.5)})
+        (ply,) = assign(plies, cell, rehearse=rehearse).plies
+        (option,) = ply.options
+        assert option.layout == TEAM_LAYOUTS[better] and option.rehearsal.placement_mean_mm == 0.3
+        assert {layout for _, _, layout in rehearse.seen} == set(TEAM_LAYOUTS.values())
+
+
+def test_a_ply_its_single_layouts_fold_goes_to_a_team(cell):
+    plies = make_plies([rectangle(240, 1200)])
+    rehearse = stub({SINGLE_LAYOUT: figures(folded=4), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures(mean=2)})
+    result = assign(plies, cell, rehearse=rehearse)
+    (option,) = result.plies[0].options
+    assert option.robots == ["rob1", "rob2"] and option.layout == TEAM_LAYOUTS[False]
+    assert any("folds when laid" in d and SINGLE_LAYOUT in d for d in result.plies[0].dropped)
+    assert result.warnings == []
+
+
+def test_a_layout_barely_better_than_the_rims_along_the_axis_does_not_replace_them(cell):
+    plies = make_plies([rectangle(1400, 1800)])
+    rehearse = stub({TEAM_LAYOUTS[False]: figures(mean=0.9), TEAM_LAYOUTS[True]: figures(mean=0.3)})
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[False]]
+
+
+def test_a_ply_every_layout_folds_keeps_the_least_bad_with_a_warning(cell):
+    plies = make_plies([rectangle(240, 1200), rectangle(240, 1200, centre=(0.0, 3000.0))])
+    folding = figures(folded=4)
+    rehearse = stub({SINGLE_LAYOUT: folding, TEAM_LAYOUTS[False]: folding, TEAM_LAYOUTS[True]: figures(folded=9, mean=3)})
+    result = assign(plies, cell, rehearse=rehearse)
+    for ply in result.plies:
+        assert ply.infeasible_reason is None and ply.options
+        assert all(o.rehearsal.folded_triangles for o in ply.options)
+    assert len(result.warnings) == 2 and all("folds it when laid" in w for w in result.warnings)
+    assert result.warnings[0].startswith("P1:")
