@@ -5,8 +5,9 @@
 On the bundled sample and on ``--parts`` generated plybooks (tests/factories/generator.py: flat,
 concave and convex tools of radius >= 1200 mm, slopes <= 35 degrees, as issue 12's targets are
 stated), each parsed into a temporary folder and assigned in the default cell with every call of
-`pipeline.physics.grasps.rehearse_option` timed. Per ply: the rehearsal's seconds (all its
-layouts) and how many layouts it compared. Then, unless ``--no-full``, every rehearsed layout again
+`pipeline.physics.grasps.rehearse_option` timed (the assignment runs a ply's layouts in threads,
+one per core: a ply's seconds run from its first layout's start to its last one's end). Per ply:
+the rehearsal's seconds and how many layouts it compared; per layout its own. Then, unless ``--no-full``, every rehearsed layout again
 on the simulation's cloth (`grasps.FULL`: 60 mm, 1/2400 s substeps, the motion the same): whether
 the full model finds the same fault (tear-away, fold) or none, and whether of a ply's layouts it
 prefers the one the coarse model chose. Prints the figures and writes
@@ -32,7 +33,8 @@ from bench_corpus import select  # noqa: E402
 
 from pipeline import resources  # noqa: E402
 from pipeline.artifacts import PliesArtifact  # noqa: E402
-from pipeline.cell.assign import assign, rehearsal_fault  # noqa: E402
+from pipeline.cell.assign import LAYOUT_MARGIN, assign, rehearsal_fault  # noqa: E402
+from pipeline.cell.candidates import SINGLE_LAYOUT, TEAM_LAYOUTS  # noqa: E402
 from pipeline.cell.model import load_cell  # noqa: E402
 from pipeline.errors import LayupError  # noqa: E402
 from pipeline.physics import grasps  # noqa: E402
@@ -61,17 +63,21 @@ def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
         seconds = time.perf_counter() - started
         grippers = [cell_.gripper(g.gripper) for g in option.grips]
         row = {"part": xml.stem, "ply": form.ply.name, "option": option.id, "layout": option.layout,
-               "seconds": seconds, "coarse": coarse.model_dump(), "coarse_cost": coarse.cost,
+               "seconds": seconds, "start": started, "end": started + seconds, "coarse": coarse.model_dump(), "coarse_cost": coarse.cost,
                "coarse_fault": kind(rehearsal_fault(coarse, material, grippers))}
-        if full:
-            started = time.perf_counter()
-            fine = grasps.rehearse_option(form, option, material, table, cell_, grasps.FULL)
-            row.update(full=fine.model_dump(), full_cost=fine.cost, full_seconds=time.perf_counter() - started,
-                       full_fault=kind(rehearsal_fault(fine, material, grippers)))
         rows.append(row)
+        checks.append((row, (form, option, material, table, cell_), grippers))
         return coarse
 
+    checks: list = []
+    started = time.perf_counter()
     assign(plies, cell, rehearse=recording)
+    print(f"{xml.name}: assigned in {time.perf_counter() - started:.1f} s with {len(rows)} rehearsals")
+    for row, call, grippers in checks if full else ():   # one after the other: the timing above is the coarse one
+        started = time.perf_counter()
+        fine = grasps.rehearse_option(*call, grasps.FULL)
+        row.update(full=fine.model_dump(), full_cost=fine.cost, full_seconds=time.perf_counter() - started,
+                   full_fault=kind(rehearsal_fault(fine, call[2], grippers)))
     return rows
 
 
@@ -95,11 +101,13 @@ def main(argv: list[str]) -> int:
     per_ply = defaultdict(list)
     for row in rows:
         per_ply[(row["part"], row["ply"])].append(row)
-    seconds = np.array([sum(r["seconds"] for r in group) for group in per_ply.values()])
+    # a ply's layouts run side by side: its time is from the first one's start to the last one's end
+    seconds = np.array([max(r["end"] for r in group) - min(r["start"] for r in group) for group in per_ply.values()])
     layouts = np.array([len(group) for group in per_ply.values()])
     print(f"\n{len(xmls)} plybooks, {len(per_ply)} plies rehearsed, {len(rows)} layouts")
     print(f"rehearsal per ply: mean {seconds.mean():.2f} s, p90 {np.quantile(seconds, 0.9):.2f} s, "
-          f"max {seconds.max():.2f} s (target <= 1 s); layouts per ply: mean {layouts.mean():.1f}, max {layouts.max()}")
+          f"max {seconds.max():.2f} s (target <= 1 s); layouts per ply: mean {layouts.mean():.1f}, max {layouts.max()}; "
+          f"per layout: mean {np.mean([r['seconds'] for r in rows]):.2f} s")
     print(f"coarse verdicts: {dict(sorted(_count(r['coarse_fault'] for r in rows).items()))}")
     if not args.no_full:
         agree = sum(r["coarse_fault"] == r["full_fault"] for r in rows)
@@ -109,18 +117,29 @@ def main(argv: list[str]) -> int:
             if r["coarse_fault"] != r["full_fault"]:
                 print(f"  {r['part']} {r['ply']} {r['option']} ({r['layout']}): coarse {r['coarse_fault']}, "
                       f"full {r['full_fault']}")
-        choices = [g for g in per_ply.values() if len({r['option'] for r in g}) < len(g)]   # a robot group's layouts
-        same = 0
-        for group in choices:
-            ok_coarse = [r for r in group if r["coarse_fault"] == "ok"] or group
-            ok_full = [r for r in group if r["full_fault"] == "ok"] or group
-            same += (min(ok_coarse, key=lambda r: r["coarse_cost"])["layout"]
-                     == min(ok_full, key=lambda r: r["full_cost"])["layout"])
-        print(f"plies with a choice of layouts: {len(choices)}; the full cloth prefers the coarse model's choice "
+        choices = [g for g in per_ply.values() if len(g) > 1]   # a ply with layouts to choose from
+        same = sum(chosen(group, "coarse")["layout"] == chosen(group, "full")["layout"] for group in choices)
+        print(f"plies with a choice of layouts: {len(choices)}; the full cloth makes the coarse model's choice "
               f"on {same}")
         print(f"full cloth per layout: mean {np.mean([r['full_seconds'] for r in rows]):.2f} s")
     (out / "summary.json").write_text(json.dumps(rows, indent=1))
     return 0
+
+
+PREFERENCE = [SINGLE_LAYOUT, TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
+"""The order in which the assignment lists a ply's layouts."""
+
+
+def chosen(group: list[dict], model: str) -> dict:
+    """The layout a model's figures choose among a ply's rows, by the assignment's rule: those without a
+    fault (all, when every one has one), the first unless a later one is cheaper by `LAYOUT_MARGIN`."""
+    group = sorted(group, key=lambda r: PREFERENCE.index(r["layout"]))      # rehearsed in threads: any order
+    ok = [r for r in group if r[f"{model}_fault"] == "ok"] or group
+    best = ok[0]
+    for row in ok[1:]:
+        if row[f"{model}_cost"] < best[f"{model}_cost"] - LAYOUT_MARGIN:
+            best = row
+    return best
 
 
 def _count(values) -> dict:

@@ -27,9 +27,11 @@ For each ply:
 5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
    `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each layout
    left is rehearsed; one that tears the ply away (strain over the material's limit, a load over
-   the weaker gripper's holding force) or folds it is dropped with that reason, and of a team's
-   layouts (its rims along the mold axis, and across it) the one of least `Rehearsal.cost` is
-   kept (the rims along the axis unless the other is better by `LAYOUT_MARGIN`). A ply whose single robots' layouts all fail is offered to teams. A ply that every
+   the weaker gripper's holding force) or folds it is dropped with that reason; a team's layouts
+   that pass (its rims along the mold axis, id ``rob1+rob2``, and across it, ``rob1+rob2:across``)
+   are all kept, the one of least `Rehearsal.cost` first (the rims along the axis unless the other
+   is better by `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their
+   clearance. A ply whose single robots' layouts all fail is offered to teams. A ply that every
    layout tears away is infeasible; one that every layout folds (and none tears) keeps the
    folding layouts of least cost, with a warning: the mounted grippers leave no better choice,
    and the simulation will show the fold.
@@ -137,20 +139,37 @@ def _layout_key(option: Option) -> tuple:
 
 
 LAYOUT_MARGIN = 1.0
-"""A later layout of the same robots replaces an earlier one only when its `Rehearsal.cost` is lower
+"""A later layout of the same robots goes before an earlier one only when its `Rehearsal.cost` is lower
 by more than this (1 mm of predicted mean placement error, or its worth in sag or strain): the
 layouts are listed in the order of preference (a team's rims along the mold axis first, where the
 two wrists keep apart best), and a coarse model's small differences decide nothing."""
 
 
-def least_cost(options: list[Option]) -> list[Option]:
-    """Of several options of the same robots (layouts), the one of least `Rehearsal.cost` (an earlier
-    one unless a later one is cheaper by `LAYOUT_MARGIN`), in the given order."""
-    best: dict[str, Option] = {}
+def ranked(options: list[Option]) -> list[Option]:
+    """The options grouped by their robots (in the order the groups first appear), each group's best
+    layout first: the one of least `Rehearsal.cost`, an earlier one unless a later one is cheaper
+    by `LAYOUT_MARGIN`; the group's other layouts after it, in their order."""
+    groups: dict[tuple, list[Option]] = {}
     for option in options:
-        if option.id not in best or option.rehearsal.cost < best[option.id].rehearsal.cost - LAYOUT_MARGIN:
-            best[option.id] = option
-    return [o for o in options if best.get(o.id) is o]
+        groups.setdefault(tuple(option.robots), []).append(option)
+    out = []
+    for group in groups.values():
+        best = group[0]
+        for option in group[1:]:
+            if option.rehearsal.cost < best.rehearsal.cost - LAYOUT_MARGIN:
+                best = option
+        out += [best] + [o for o in group if o is not best]
+    return out
+
+
+def least_cost(options: list[Option]) -> list[Option]:
+    """The best layout (`ranked`) of each group of the same robots."""
+    seen, out = set(), []
+    for option in ranked(options):
+        if tuple(option.robots) not in seen:
+            seen.add(tuple(option.robots))
+            out.append(option)
+    return out
 
 
 def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm, material: MaterialProps,
@@ -159,8 +178,9 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     """(options kept, dropped, folding): each option rehearsed (its figures in ``rehearsal``; the
     same layout held by other robots only once, through ``memo``); those whose layout fails
     (`rehearsal_fault`) dropped with the reason, and those of them that only fold (no tear-away)
-    also returned as ``folding``; of several options of the same robots the one of least
-    `Rehearsal.cost` kept. Without ``rehearse``: the options as they are."""
+    also returned as ``folding``; the others kept, every layout of the same robots, the best first
+    (`ranked`): they lay the ply alike, and the plan may need the one whose robots keep their
+    clearance. Without ``rehearse``: the options as they are."""
     if rehearse is None:
         return options, [], []
     memo = {} if memo is None else memo
@@ -181,7 +201,7 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
         dropped.append(f"{option.id} ({option.layout}): {fault}")
         if folds(option.rehearsal) and not fault.startswith("it tears"):
             folding.append(option)
-    return least_cost(kept), dropped, folding
+    return ranked(kept), dropped, folding
 
 
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:

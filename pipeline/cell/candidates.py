@@ -51,6 +51,9 @@ RIM_TILT_DEG = 20.0
 
 TEAM_LAYOUTS = {False: "rims along the mold axis", True: "rims across the mold axis"}
 """A team's layouts, by ``across``: how `Option.layout` names them."""
+ACROSS_TAG = "across"
+"""An option of a team's rims across the mold axis has the id ``<robots>:across`` (`Candidate.tag`),
+so that it can stand beside the same robots' rims along the axis."""
 SINGLE_LAYOUT = "bar along the long side"
 
 
@@ -65,6 +68,12 @@ class Candidate:
     axes: list[np.ndarray]
     spacing_mm: Optional[float] = None
     layout: str = SINGLE_LAYOUT
+    tag: str = ""
+
+    @property
+    def id(self) -> str:
+        """The option's id: its robots joined by ``+``, and ``:<tag>`` for a layout other than the first."""
+        return "+".join(self.robots) + (f":{self.tag}" if self.tag else "")
 
 
 # --------------------------------------------------------------------------- grips on material
@@ -276,7 +285,7 @@ def team_candidate(
     staggered = stagger(form, centres, axes, list(gs), length, cell.spec.assign.min_team_spacing_mm)
     spacing = float(np.linalg.norm(centres[0] - centres[1]))  # between the grip lines, before the stagger
     form.prefetch(staggered)
-    return Candidate([a, b], list(gs), staggered, axes, spacing, TEAM_LAYOUTS[across])
+    return Candidate([a, b], list(gs), staggered, axes, spacing, TEAM_LAYOUTS[across], ACROSS_TAG if across else "")
 
 
 def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs: list[GripperSpec],

@@ -50,6 +50,13 @@ SWING_SAMPLES = 6
 """Waypoints per leg of a swing to or from the parked pose (`ActionMotions._swings`)."""
 MOLD_MESH_EDGE_MM = 60.0
 """Edge length of the mold's solid mesh: the simulation's mold body, whose top the carry clears."""
+HELD_ACCELERATION_SCALE = 0.35
+"""On the carry and the drop the joints accelerate at this share of their limits: a carry that
+starts and stops at full acceleration swings the hanging ply's free flaps out and whips them down
+over the mold, where they fold as the ply is laid (the lift and the rise, straight up over the
+table, keep the full limits)."""
+STEADY_S = 1.0
+"""The dwell at the drop approach pose before the descent, in which the hanging ply stops swinging."""
 
 
 class MotionError(Infeasible):
@@ -357,8 +364,10 @@ class ActionMotions:
     the carry height (so the pick, which holds the table, ends with the table clear for the next
     pick: the robots picking there need not swing in under a ply still being lifted), and for a
     single robot sideways towards its own rail, the pose where it waits with the ply. Place:
-    straight carry to above the drop approach pose (rotation by slerp), down to it, straight
-    descent, release, ``place_seconds`` dwell, straight retreat. A team given a
+    straight carry to above the drop approach pose (rotation by slerp), down to it, a
+    `STEADY_S` dwell there (the hanging ply stops swinging), straight descent, release,
+    ``place_seconds`` dwell, straight retreat; the carry and the descent accelerate at
+    `HELD_ACCELERATION_SCALE` of the joints' limits. A team given a
     ``carry_spacing_m`` (`carry_spacing_mm` of its ply) closes to it on the lift (each TCP half the
     difference towards the other), carries at it down to above the drop, and goes to its drop poses'
     (chord) spacing only on the final descent: a ply carried at its flat grip spacing is taut and
@@ -406,9 +415,12 @@ class ActionMotions:
         blocks = [b if len(b) == count else _resample(b, count) for b in blocks]
         return np.concatenate(blocks, axis=1), columns, np.concatenate(vel), np.concatenate(acc)
 
-    def _timed(self, name: str, robots, paths) -> Segment:
+    def _timed(self, name: str, robots, paths, held: bool = False) -> Segment:
+        """Segment ``name`` along the robots' joint ``paths``, time-optimal under their limits (the
+        accelerations scaled by `HELD_ACCELERATION_SCALE` where a ply is ``held``)."""
         stacked, columns, vel, acc = self._stack(robots, paths)
-        return Segment(name, time_parameterise(stacked, vel, acc), columns)
+        return Segment(name, time_parameterise(stacked, vel, acc * (HELD_ACCELERATION_SCALE if held else 1.0)),
+                       columns)
 
     def _cartesian(self, poses: dict[str, list[np.ndarray]], q0: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Joint paths along each robot's straight Cartesian legs through ``poses`` (same count per
@@ -578,7 +590,7 @@ class ActionMotions:
               q_now: dict[str, np.ndarray], carry_spacing_m: Optional[float] = None) -> Motion:
         """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X_CT``
         (4×4, m) per robot, from ``q_now`` (where the pick ended). Its segments: carry (a team at
-        ``carry_spacing_m``, to its drop approach poses at that spacing), drop (the straight descent,
+        ``carry_spacing_m``, to its drop approach poses at that spacing), steady (`STEADY_S` there), drop (the straight descent,
         a team's grippers going to the drop poses' spacing on it), press (the ``place_seconds``
         dwell: the release), retreat (to the drop approach poses)."""
         robots = list(robots)
@@ -599,9 +611,12 @@ class ActionMotions:
             carry = self._cartesian(legs, q_now)
         except MotionError:  # the straight carry leaves the workspace: a joint move between its ends
             carry = {r: np.stack([q_now[r], self._ik(r, arrive[r], grips[r].drop_joints or q_now[r])]) for r in robots}
-        segments.append(self._timed("carry", robots, carry))
+        carried = self._timed("carry", robots, carry, held=True)
+        segments.append(carried)
+        steady = JointTrajectory.hold(np.concatenate([carry[r][-1] for r in robots]), STEADY_S)
+        segments.append(Segment("steady", steady, carried.columns))
         down = self._cartesian({r: [arrive[r], X_CT[r]] for r in robots}, {r: carry[r][-1] for r in robots})
-        drop = self._timed("drop", robots, down)
+        drop = self._timed("drop", robots, down, held=True)
         segments.append(drop)
         dwell = max(self.cell.gripper(grips[r].gripper).place_seconds for r in robots)
         q_drop = {r: down[r][-1] for r in robots}

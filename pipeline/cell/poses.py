@@ -135,7 +135,7 @@ def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: 
                 drop_joints=joints[1].tolist(),
             )
         )
-    return Option(id="+".join(cand.robots), robots=cand.robots, grips=grips, spacing_mm=cand.spacing_mm,
+    return Option(id=cand.id, robots=cand.robots, grips=grips, spacing_mm=cand.spacing_mm,
                   unheld_flap_mm=round(unheld_flap_mm(form, cand), 1), layout=cand.layout)
 
 
@@ -149,5 +149,5 @@ def reachable_options(form: PlyForm, candidates: list[Candidate], table: TablePl
         if isinstance(found, Option):
             options.append(found)
         else:
-            dropped.append(f"{'+'.join(cand.robots)}: {found}")
+            dropped.append(f"{cand.id}: {found}")
     return options, dropped

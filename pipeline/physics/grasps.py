@@ -8,14 +8,18 @@ coarse mesh with coarse substeps (`COARSE`); the motion is the process reduced t
 its mechanics, without robots:
 
 1. the flat ply on the table (its `TablePlacement`), the bars' footprints pinned;
-2. lift `LIFT_M` straight up, a team closing to its carry spacing on the way; hang `HANG_S`
+2. lift straight up until nothing of it can touch the table (its farthest material from a bar,
+   `pipeline.cell.motion.hang_m`, plus `LIFT_CLEARANCE_M`, as the carry height of the robots),
+   a team closing to its carry spacing on the way; hang `HANG_S`
    (sag, strain and each bar's load measured, as the simulation measures them in transport);
 3. the hanging ply moved rigidly (the fit of the pinned particles onto their places in the form)
    to `APPROACH_M` plus its sag above its place, along the form's mean normal under the bars (so
    nothing of it is in the form yet), and left to swing in `SWING_S`;
-4. the bars lowered onto their places (`DESCENT_S` per `APPROACH_M`; a team going from carry to
-   drop spacing as it descends; a deformable bar bending onto the form), pressed, released; the
-   ply settles `SETTLE_S` on the mold's surface (no plies below) with its friction and tack;
+4. lowered at `LOWER_M_S` to `APPROACH_M` above its place (the carry coming down to the drop
+   approach pose; the hanging fabric meets the form), then the bars onto their places in
+   `DESCENT_S` (a team going from carry to drop spacing; a deformable bar bending onto the form),
+   pressed, released; the ply settles `SETTLE_S` on the mold's surface (no plies below) with its
+   friction and tack;
 5. the predicted placement error (the particles against their places), folds (triangles turned
    over) and the figures of step 2 (strain and loads as held over two frames in a row, `_sustained`):
    a `Rehearsal`.
@@ -38,7 +42,7 @@ from pipeline.artifacts import MaterialProps, Option, Rehearsal, TablePlacement
 from pipeline.cell.form import PlyForm
 from pipeline.cell.model import Cell, TableSpec
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import carry_spacing_mm
+from pipeline.cell.motion import carry_spacing_mm, hang_m
 from pipeline.geometry.pose import apply, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
@@ -63,19 +67,19 @@ FULL = ClothModel(60.0, 1.0 / 2400.0, 1.0 / 600.0, 0.5)
 bench/bench_rehearse.py checks the coarse model's choices against."""
 STEP_S = 0.05
 """The rehearsal's frame: pins are driven and figures measured every STEP_S."""
-LIFT_M, LIFT_S, HANG_S = 0.3, 1.0, 0.5
-APPROACH_M, SWING_S, DESCENT_S, PRESS_S, SETTLE_S = 0.1, 0.4, 0.4, 0.2, 1.0
+LIFT_CLEARANCE_M, LIFT_S, HANG_S = 0.15, 1.0, 0.5
+APPROACH_M, SWING_S, LOWER_M_S, DESCENT_S, PRESS_S, SETTLE_S = 0.1, 0.4, 1.0, 0.4, 0.2, 1.0
 
 
 @dataclass(frozen=True)
 class HeldBar:
     """One gripper of a layout: its footprint on the flat ply (centre (2,) mm and unit axis (2,) in
-    the flat frame, ``length_mm`` along it, ``width_mm`` across), where its centre lands in the cell
+    the flat frame, named as an assignment's `Grip` names them; ``length_mm`` along it, ``width_mm`` across), where its centre lands in the cell
     (``drop_C_mm``, the drop TCP's position) and whether it bends onto the form (a snake bar) or
     lays its footprint down as a rigid body."""
 
-    centre_2d_mm: tuple[float, float]
-    axis_2d: tuple[float, float]
+    grip_point_2d: tuple[float, float]
+    grip_axis_2d: tuple[float, float]
     length_mm: float
     width_mm: float
     drop_C_mm: tuple[float, float, float]
@@ -136,7 +140,7 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     surface = collider.surface
     goal = surface.points(surface.st(goal), 0.5 * material.thickness_m)
     keys = [f"bar{k}" for k in range(len(bars))]
-    pins = [cloth.grasp(key, np.eye(4), bar.centre_2d_mm, bar.axis_2d, bar.length_mm, bar.width_mm)
+    pins = [cloth.grasp(key, np.eye(4), bar.grip_point_2d, bar.grip_axis_2d, bar.length_mm, bar.width_mm)
             for key, bar in zip(keys, bars)]
     spacing_m = None if carry_spacing_mm is None else carry_spacing_mm / 1000.0
     sag, strains, loads = 0.0, [], []
@@ -159,8 +163,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
                 loads.append(max(cloth.gripper_loads_N().values()))
 
     on_table = [cloth.x[idx].copy() for idx in pins]
-    up = np.array([0.0, 0.0, LIFT_M])
-    picked = np.array([apply(X_CF, [*bar.centre_2d_mm, 0.0]) / 1000.0 for bar in bars])  # on the table, m
+    up = np.array([0.0, 0.0, LIFT_CLEARANCE_M + hang_m(nodes_2d_mm, bars, [b.length_mm for b in bars])])
+    picked = np.array([apply(X_CF, [*bar.grip_point_2d, 0.0]) / 1000.0 for bar in bars])  # on the table, m
     dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
     lifted = _at_spacing([p + up for p in on_table], picked, spacing_m)
     move(on_table, lifted, LIFT_S, "transport")
@@ -174,13 +178,14 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
             R, t = _fit(flat, goal[idx])
             places.append(flat @ R.T + t)
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
-    high = APPROACH_M + sag / 1000.0     # the hanging ply clear of the form
-    above = _at_spacing([p + high * normal for p in places], dropped, spacing_m)
-    R, t = _fit(np.concatenate(lifted), np.concatenate(above))
+    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in places], dropped, spacing_m)
+    above = _at_spacing([p + APPROACH_M * normal for p in places], dropped, spacing_m)
+    R, t = _fit(np.concatenate(lifted), np.concatenate(high))    # the hanging ply clear of the form
     cloth.move_rigidly(R, t)
     moved = [p @ R.T + t for p in lifted]
-    move(moved, above, SWING_S, "transport")
-    move(above, places, DESCENT_S * high / APPROACH_M, "strain")
+    move(moved, high, SWING_S, "transport")
+    move(high, above, max(STEP_S, sag / 1000.0 / LOWER_M_S), "strain")
+    move(above, places, DESCENT_S, "strain")
     move(places, places, PRESS_S)
     for key in keys:
         cloth.release(key)

@@ -7,7 +7,9 @@ import pytest
 from pipeline.artifacts import Grip, MaterialProps, Pose
 from pipeline.cell.model import load_cell
 from pipeline.cell.motion import (
+    HELD_ACCELERATION_SCALE,
     RETRACT_KEEP_M,
+    STEADY_S,
     TRAVEL_CLEARANCE_M,
     ActionMotions,
     MotionError,
@@ -130,7 +132,7 @@ def test_a_job_cycle_runs_every_leg_and_ends_where_the_next_begins(moves):
     nodes = np.array([[-500.0, -50.0], [500.0, -50.0], [500.0, 50.0], [-500.0, 50.0]])  # under the bar: no hang
     pick, place, back = moves.cycle(["rob1"], {"rob1": grip}, nodes)
     assert [s.name for s in pick.segments] == ["to pick", "approach", "descend", "grip", "lift", "rise"]
-    assert [s.name for s in place.segments] == ["carry", "drop", "press", "retreat"]
+    assert [s.name for s in place.segments] == ["carry", "steady", "drop", "press", "retreat"]
     assert [s.name for s in back.segments][-1] == "return"
     assert pick.segment_s("grip") == cell.gripper("SV-1800").pick_seconds
     assert place.segment_s("press") == cell.gripper("SV-1800").place_seconds
@@ -159,6 +161,27 @@ def test_a_job_cycle_runs_every_leg_and_ends_where_the_next_begins(moves):
     assert place.duration_s > drive + place.segment_s("press") + place.segment_s("drop") + place.segment_s("retreat")
     assert pick.segment_s("descend") > 0.0 and pick.segment_s("lift") > 0.0
     assert pick.offset_s("grip") == pytest.approx(sum(pick.segment_s(n) for n in ("to pick", "approach", "descend")))
+
+
+def test_a_held_ply_is_carried_gently_and_steadied_before_it_is_laid(moves):
+    grip = _grip("rob1", [1600.0, -200.0, 851.0], [5200.0, -200.0, 1001.0])
+    nodes = np.array([[-500.0, -300.0], [500.0, -300.0], [500.0, 300.0], [-500.0, 300.0]])
+    pick, place, _ = moves.cycle(["rob1"], {"rob1": grip}, nodes)
+    limits = moves.limits["rob1"].acceleration
+
+    def peak_acceleration(trajectory):
+        t = np.linspace(0.0, trajectory.duration_s, 2001)
+        ddq = np.gradient(np.gradient(trajectory.sample(t), t, axis=0), t, axis=0)
+        return np.abs(ddq[10:-10]).max(axis=0) / limits
+
+    carry, drop = (next(s.trajectory for s in place.segments if s.name == n) for n in ("carry", "drop"))
+    for trajectory in (carry, drop):
+        assert peak_acceleration(trajectory).max() <= HELD_ACCELERATION_SCALE * 1.1
+    assert peak_acceleration(carry).max() > 0.8 * HELD_ACCELERATION_SCALE       # time-optimal under the scaled limits
+    steady = next(s for s in place.segments if s.name == "steady")
+    assert steady.trajectory.duration_s == STEADY_S
+    assert np.allclose(steady.trajectory(0.0), carry(carry.duration_s))
+    assert place.offset_s("drop") == pytest.approx(place.segment_s("carry") + STEADY_S)
 
 
 def test_the_same_inputs_give_the_same_motion(moves):
@@ -216,7 +239,7 @@ def test_a_team_carries_its_ply_inside_the_admissible_spacing_band(moves):
     assert len(travelling) > 50
     assert np.max(np.abs(np.array(travelling) - spacing)) < 2e-3  # carried at the recommended spacing
     assert gaps[-1][0] == pytest.approx(spacing, abs=1e-3)  # still at it above the drop
-    drop = place.segments[1]
+    drop = place.segments[2]
     assert drop.name == "drop"
     q_drop = drop.trajectory(drop.trajectory.duration_s)
     assert gap({r: q_drop[drop.columns[r]] for r in ("rob1", "rob2")})[0] == pytest.approx(1.2, abs=1e-3)  # the chord

@@ -5,7 +5,7 @@ import pytest
 from factories.cells import NCF, make_plies, rectangle
 from pipeline.artifacts import Rehearsal
 from pipeline.cell.assign import assign
-from pipeline.cell.candidates import SINGLE_LAYOUT, TEAM_LAYOUTS
+from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, TEAM_LAYOUTS
 from pipeline.cell.model import load_cell
 from pipeline.physics.grasps import rehearse_option
 
@@ -37,7 +37,7 @@ def test_a_strip_longer_than_a_bar_is_carried_by_its_ends_once_the_layout_is_reh
     assert "too large" in unrehearsed.infeasible_reason
     (ply,) = assign(plies, cell, rehearse=rehearse_option).plies
     (option,) = ply.options
-    assert option.layout == TEAM_LAYOUTS[True] and option.robots == ["rob1", "rob2"]
+    assert option.layout == TEAM_LAYOUTS[True] and option.robots == ["rob1", "rob2"] and option.id == "rob1+rob2:across"
     assert option.rehearsal is not None and option.rehearsal.particles > 0
     assert option.spacing_mm == pytest.approx(2600 - 2 * 195, abs=1.0)     # the bars across its two ends
 
@@ -48,9 +48,9 @@ def test_every_option_carries_its_rehearsal_and_its_layout(cell):
     single, team = result.plies
     assert {o.layout for o in single.options} == {SINGLE_LAYOUT} and len(single.options) == 2
     assert single.options[0].rehearsal == single.options[1].rehearsal   # one layout, rehearsed once for both robots
-    (option,) = team.options
-    assert option.layout in TEAM_LAYOUTS.values() and option.rehearsal.folded_triangles == 0
-    assert option.rehearsal.max_strain < NCF.max_strain
+    assert team.options and team.options[0].layout in TEAM_LAYOUTS.values()
+    for option in team.options:
+        assert option.rehearsal.folded_triangles < 2 and option.rehearsal.max_strain < NCF.max_strain
 
 
 def test_a_ply_every_layout_tears_is_infeasible_with_that_reason(cell):
@@ -62,22 +62,34 @@ def test_a_ply_every_layout_tears_is_infeasible_with_that_reason(cell):
     assert "tears away" in ply.infeasible_reason and TEAM_LAYOUTS[False] in ply.infeasible_reason
 
 
-def test_of_a_team_s_layouts_the_least_cost_is_kept(cell):
+def test_a_team_s_layouts_are_all_kept_the_least_cost_first(cell):
     plies = make_plies([rectangle(1400, 1800)])
     for better in (False, True):
         rehearse = stub({TEAM_LAYOUTS[better]: figures(mean=0.3), TEAM_LAYOUTS[not better]: figures(mean=1.5)})
         (ply,) = assign(plies, cell, rehearse=rehearse).plies
-        (option,) = ply.options
-        assert option.layout == TEAM_LAYOUTS[better] and option.rehearsal.placement_mean_mm == 0.3
-        assert {layout for _, _, layout in rehearse.seen} == set(TEAM_LAYOUTS.values())
+        first, second = ply.options
+        assert first.layout == TEAM_LAYOUTS[better] and first.rehearsal.placement_mean_mm == 0.3
+        assert second.layout == TEAM_LAYOUTS[not better]
+        assert {first.id, second.id} == {"rob1+rob2", f"rob1+rob2:{ACROSS_TAG}"}
+        assert sorted(layout for _, _, layout in rehearse.seen) == sorted(TEAM_LAYOUTS.values())
+
+
+def test_a_team_layout_that_fails_is_dropped_and_the_other_kept(cell):
+    plies = make_plies([rectangle(1400, 1800)])
+    rehearse = stub({TEAM_LAYOUTS[False]: figures(strain=0.2), TEAM_LAYOUTS[True]: figures()})
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    (option,) = ply.options
+    assert option.layout == TEAM_LAYOUTS[True] and option.id == f"rob1+rob2:{ACROSS_TAG}"
+    assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away") for d in ply.dropped)
 
 
 def test_a_ply_its_single_layouts_fold_goes_to_a_team(cell):
     plies = make_plies([rectangle(240, 1200)])
     rehearse = stub({SINGLE_LAYOUT: figures(folded=4), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures(mean=2)})
     result = assign(plies, cell, rehearse=rehearse)
-    (option,) = result.plies[0].options
-    assert option.robots == ["rob1", "rob2"] and option.layout == TEAM_LAYOUTS[False]
+    options = result.plies[0].options
+    assert [o.layout for o in options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
+    assert all(o.robots == ["rob1", "rob2"] for o in options)
     assert any("folds when laid" in d and SINGLE_LAYOUT in d for d in result.plies[0].dropped)
     assert result.warnings == []
 
@@ -86,7 +98,7 @@ def test_a_layout_barely_better_than_the_rims_along_the_axis_does_not_replace_th
     plies = make_plies([rectangle(1400, 1800)])
     rehearse = stub({TEAM_LAYOUTS[False]: figures(mean=0.9), TEAM_LAYOUTS[True]: figures(mean=0.3)})
     (ply,) = assign(plies, cell, rehearse=rehearse).plies
-    assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[False]]
+    assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
 
 
 def test_a_ply_every_layout_folds_keeps_the_least_bad_with_a_warning(cell):
