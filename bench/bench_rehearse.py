@@ -9,8 +9,8 @@ stated), each parsed into a temporary folder and assigned in the default cell wi
 one per core: a ply's seconds run from its first layout's start to its last one's end). Per ply:
 the rehearsal's seconds and how many layouts it compared; per layout its own. Then, unless ``--no-full``, every rehearsed layout again
 on the simulation's cloth (`grasps.FULL`: 60 mm, 1/2400 s substeps, the motion the same): whether
-the full model finds the same fault (tear-away, fold) or none, and whether of a ply's layouts it
-prefers the one the coarse model chose. Prints the figures and writes
+the full model finds the same (tear-away, fold: `FOLD_TRIANGLES`, or neither), and whether of a
+ply's layouts it puts first the one the coarse model does. Prints the figures and writes
 ``bench/out/rehearse/summary.json``. The target: <= 1 s of rehearsal per ply on 2 cores.
 """
 
@@ -42,8 +42,16 @@ from pipeline.physics.fabric import warm_up  # noqa: E402
 from pipeline.stages import parse  # noqa: E402
 
 
-def kind(fault) -> str:
-    return "ok" if fault is None else fault.split(" (")[0].removeprefix("it ")
+FOLD_TRIANGLES = 2
+"""A rehearsal that turns at least this many triangles over has folded the ply (one alone: a corner
+of the coarse mesh flicked up)."""
+
+
+def kind(fault, rehearsal) -> str:
+    """A rehearsal's verdict: the assignment's fault (tear-away), else fold or ok."""
+    if fault is not None:
+        return fault.split(" (")[0].removeprefix("it ")
+    return "folds" if rehearsal.folded_triangles >= FOLD_TRIANGLES else "ok"
 
 
 def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
@@ -64,7 +72,7 @@ def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
         grippers = [cell_.gripper(g.gripper) for g in option.grips]
         row = {"part": xml.stem, "ply": form.ply.name, "option": option.id, "layout": option.layout,
                "seconds": seconds, "start": started, "end": started + seconds, "coarse": coarse.model_dump(), "coarse_cost": coarse.cost,
-               "coarse_fault": kind(rehearsal_fault(coarse, material, grippers))}
+               "coarse_fault": kind(rehearsal_fault(coarse, material, grippers), coarse)}
         rows.append(row)
         checks.append((row, (form, option, material, table, cell_), grippers))
         return coarse
@@ -77,7 +85,7 @@ def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
         started = time.perf_counter()
         fine = grasps.rehearse_option(*call, grasps.FULL)
         row.update(full=fine.model_dump(), full_cost=fine.cost, full_seconds=time.perf_counter() - started,
-                   full_fault=kind(rehearsal_fault(fine, call[2], grippers)))
+                   full_fault=kind(rehearsal_fault(fine, call[2], grippers), fine))
     return rows
 
 
@@ -131,10 +139,11 @@ PREFERENCE = [SINGLE_LAYOUT, TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
 
 
 def chosen(group: list[dict], model: str) -> dict:
-    """The layout a model's figures choose among a ply's rows, by the assignment's rule: those without a
-    fault (all, when every one has one), the first unless a later one is cheaper by `LAYOUT_MARGIN`."""
+    """The layout a model's figures put first among a ply's rows, by the assignment's rule: of those
+    that do not tear (all, when every one does), the first unless a later one is cheaper by
+    `LAYOUT_MARGIN`."""
     group = sorted(group, key=lambda r: PREFERENCE.index(r["layout"]))      # rehearsed in threads: any order
-    ok = [r for r in group if r[f"{model}_fault"] == "ok"] or group
+    ok = [r for r in group if r[f"{model}_fault"] != "tears away"] or group
     best = ok[0]
     for row in ok[1:]:
         if row[f"{model}_cost"] < best[f"{model}_cost"] - LAYOUT_MARGIN:

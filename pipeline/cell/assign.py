@@ -27,14 +27,15 @@ For each ply:
 5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
    `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each layout
    left is rehearsed; one that tears the ply away (strain over the material's limit, a load over
-   the weaker gripper's holding force) or folds it is dropped with that reason; a team's layouts
-   that pass (its rims along the mold axis, id ``rob1+rob2``, and across it, ``rob1+rob2:across``)
-   are all kept, the one of least `Rehearsal.cost` first (the rims along the axis unless the other
-   is better by `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their
-   clearance. A ply whose single robots' layouts all fail is offered to teams. A ply that every
-   layout tears away is infeasible; one that every layout folds (and none tears) keeps the
-   folding layouts of least cost, with a warning: the mounted grippers leave no better choice,
-   and the simulation will show the fold.
+   the weaker gripper's holding force) is dropped with that reason. A team's layouts that do not
+   (its rims along the mold axis, id ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all
+   kept, the one of least `Rehearsal.cost` first (the rims along the axis unless the other is
+   better by `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their
+   clearance. A ply whose single robots' layouts all tear is offered to teams; one that every
+   layout tears away is infeasible. A predicted fold ranks a layout (through its cost) but drops
+   nothing and warns of nothing: on bench_rehearse's plies the coarse model and the full cloth
+   disagree on a fold for about one layout in six, and a wrongly dropped layout sends a ply to a
+   team whose robots may not keep their clearance.
 
 A ply left with no option gets ``infeasible_reason``; when a gripper of the
 library that the cell does not mount could take it, the reason says so. A ply that
@@ -107,27 +108,15 @@ def robots_by_side(form: PlyForm, cell: Cell, mold: Mold,
     return near, far
 
 
-FOLD_TRIANGLES = 2
-"""A rehearsal folds the ply when at least this many triangles of the coarse ply turn over: a single
-one is a corner of the 100 mm mesh flicked up, too small a thing for the coarse model to call."""
-
-
-def folds(rehearsal: Rehearsal) -> bool:
-    return rehearsal.folded_triangles >= FOLD_TRIANGLES
-
-
 def rehearsal_fault(rehearsal: Rehearsal, material: MaterialProps, grippers) -> Optional[str]:
     """Why a rehearsed layout does not carry the ply within limits (one phrase), or None: it tears
     away (strain over the material's ``max_strain``, a load over the weakest of ``grippers``'
-    ``holding_force_N``) or it folds when laid (`folds`)."""
+    ``holding_force_N``)."""
     weakest = min(g.holding_force_N for g in grippers)
     if rehearsal.max_strain > material.max_strain:
         return f"it tears away (strain {rehearsal.max_strain:.2%}, the material holds {material.max_strain:.2%})"
     if rehearsal.max_load_N > weakest:
         return f"it tears away ({rehearsal.max_load_N:.0f} N on a gripper that holds {weakest:.0f} N)"
-    if folds(rehearsal):
-        return (f"it folds when laid ({rehearsal.folded_triangles} triangles of the coarse ply turned over, "
-                f"{rehearsal.placement_max_mm:.0f} mm off at worst)")
     return None
 
 
@@ -138,11 +127,12 @@ def _layout_key(option: Option) -> tuple:
                          *np.round(np.abs(g.grip_axis_2d or (1.0, 0.0)), 6)) for g in option.grips))
 
 
-LAYOUT_MARGIN = 1.0
+LAYOUT_MARGIN = 20.0
 """A later layout of the same robots goes before an earlier one only when its `Rehearsal.cost` is lower
-by more than this (1 mm of predicted mean placement error, or its worth in sag or strain): the
-layouts are listed in the order of preference (a team's rims along the mold axis first, where the
-two wrists keep apart best), and a coarse model's small differences decide nothing."""
+by more than this (20 mm of predicted mean placement error, or its worth: a fold 200 mm off at its
+worst node, 2 m of sag, 20 % of strain): the layouts are listed in the order of preference (a team's
+rims along the mold axis first, where the two wrists keep apart best), and the coarse model's
+smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
 def ranked(options: list[Option]) -> list[Option]:
@@ -162,27 +152,15 @@ def ranked(options: list[Option]) -> list[Option]:
     return out
 
 
-def least_cost(options: list[Option]) -> list[Option]:
-    """The best layout (`ranked`) of each group of the same robots."""
-    seen, out = set(), []
-    for option in ranked(options):
-        if tuple(option.robots) not in seen:
-            seen.add(tuple(option.robots))
-            out.append(option)
-    return out
-
-
 def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm, material: MaterialProps,
-              table: TablePlacement, cell: Cell, memo: Optional[dict] = None
-              ) -> tuple[list[Option], list[str], list[Option]]:
-    """(options kept, dropped, folding): each option rehearsed (its figures in ``rehearsal``; the
-    same layout held by other robots only once, through ``memo``); those whose layout fails
-    (`rehearsal_fault`) dropped with the reason, and those of them that only fold (no tear-away)
-    also returned as ``folding``; the others kept, every layout of the same robots, the best first
-    (`ranked`): they lay the ply alike, and the plan may need the one whose robots keep their
+              table: TablePlacement, cell: Cell, memo: Optional[dict] = None) -> tuple[list[Option], list[str]]:
+    """(options kept, dropped): each option rehearsed (its figures in ``rehearsal``; the same layout
+    held by other robots only once, through ``memo``; the layouts in threads, one per core); those
+    whose layout fails (`rehearsal_fault`) dropped with the reason; the others kept, every layout of
+    the same robots, the best first (`ranked`): the plan may need the one whose robots keep their
     clearance. Without ``rehearse``: the options as they are."""
     if rehearse is None:
-        return options, [], []
+        return options, []
     memo = {} if memo is None else memo
     missing = {}
     for option in options:
@@ -191,17 +169,15 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     # the layouts side by side, one per core (the cloth's substeps release the GIL)
     with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
         memo.update(zip(missing, pool.map(lambda o: rehearse(form, o, material, table, cell), missing.values())))
-    kept, dropped, folding = [], [], []
+    kept, dropped = [], []
     for option in options:
         option.rehearsal = memo[_layout_key(option)]
         fault = rehearsal_fault(option.rehearsal, material, [cell.gripper(g.gripper) for g in option.grips])
         if fault is None:
             kept.append(option)
-            continue
-        dropped.append(f"{option.id} ({option.layout}): {fault}")
-        if folds(option.rehearsal) and not fault.startswith("it tears"):
-            folding.append(option)
-    return ranked(kept), dropped, folding
+        else:
+            dropped.append(f"{option.id} ({option.layout}): {fault}")
+    return ranked(kept), dropped
 
 
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
@@ -240,14 +216,12 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
                         approach_m=cell.spec.approach_mm / 1000.0)
 
     rehearsal_dropped: set[str] = set()
-    folding: list[Option] = []
     memo: dict = {}
 
     def offered(candidates):
         options, dropped = reachable(candidates)
-        options, failed, folds = rehearsed(options, rehearse, form, material, table, cell, memo)
+        options, failed = rehearsed(options, rehearse, form, material, table, cell, memo)
         rehearsal_dropped.update(failed)
-        folding.extend(folds)
         return options, dropped + failed
 
     near, far = robots_by_side(form, cell, mold, kins)
@@ -276,8 +250,6 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
         if spare is not None:
             reason += f"; the library's {rules.describe(spare)} could; mount it in the cell"
         return _infeasible(ply, reason, table)
-    if not options and folding:   # every layout folds it, none tears it: the least bad, with a warning
-        options = least_cost(folding)
     if not options:
         failed = [d for d in dropped if d in rehearsal_dropped]
         what = "no grip layout carries it within limits" if failed and len(failed) == len(dropped) else \
@@ -305,18 +277,4 @@ def assign(
         result.append(assign_ply(ply, plies, cell, mold, kins, rehearse))
     progress("assign plies", len(plies.plies), len(plies.plies))
     return Assignment(mold=mold, robots=[r.name for r in cell.spec.robots], plies=result,
-                      warnings=fold_warnings(result) + slide_warnings(plies, mold.X_CP[:3, :3]))
-
-
-def fold_warnings(plies: list[PlyAssignment]) -> list[str]:
-    """One line per ply whose every option folds it in its rehearsal (kept for want of a better layout)."""
-    warnings = []
-    for ply in plies:
-        rehearsals = [o.rehearsal for o in ply.options]
-        if rehearsals and all(r is not None and folds(r) for r in rehearsals):
-            best = min(rehearsals, key=lambda r: r.cost)
-            warnings.append(f"{ply.name}: every grip layout of the cell folds it when laid (at best "
-                            f"{best.folded_triangles} triangles of the coarse model turned over, "
-                            f"{best.placement_max_mm:.0f} mm off); expect a fold: it needs more grips than "
-                            f"the cell's two bars")
-    return warnings
+                      warnings=slide_warnings(plies, mold.X_CP[:3, :3]))

@@ -65,7 +65,7 @@ def test_a_ply_every_layout_tears_is_infeasible_with_that_reason(cell):
 def test_a_team_s_layouts_are_all_kept_the_least_cost_first(cell):
     plies = make_plies([rectangle(1400, 1800)])
     for better in (False, True):
-        rehearse = stub({TEAM_LAYOUTS[better]: figures(mean=0.3), TEAM_LAYOUTS[not better]: figures(mean=1.5)})
+        rehearse = stub({TEAM_LAYOUTS[better]: figures(mean=0.3), TEAM_LAYOUTS[not better]: figures(mean=25.0)})
         (ply,) = assign(plies, cell, rehearse=rehearse).plies
         first, second = ply.options
         assert first.layout == TEAM_LAYOUTS[better] and first.rehearsal.placement_mean_mm == 0.3
@@ -83,31 +83,34 @@ def test_a_team_layout_that_fails_is_dropped_and_the_other_kept(cell):
     assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away") for d in ply.dropped)
 
 
-def test_a_ply_its_single_layouts_fold_goes_to_a_team(cell):
+def test_a_ply_its_single_layouts_tear_goes_to_a_team(cell):
     plies = make_plies([rectangle(240, 1200)])
-    rehearse = stub({SINGLE_LAYOUT: figures(folded=4), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures(mean=2)})
+    rehearse = stub({SINGLE_LAYOUT: figures(strain=0.05), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures(mean=2)})
     result = assign(plies, cell, rehearse=rehearse)
     options = result.plies[0].options
     assert [o.layout for o in options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
     assert all(o.robots == ["rob1", "rob2"] for o in options)
-    assert any("folds when laid" in d and SINGLE_LAYOUT in d for d in result.plies[0].dropped)
+    assert any("tears away" in d and SINGLE_LAYOUT in d for d in result.plies[0].dropped)
+
+
+def test_a_predicted_fold_ranks_a_layout_but_drops_none(cell):
+    # a single robot's folding layout stays: the ply does not go to a team
+    rehearse = stub({SINGLE_LAYOUT: figures(folded=4), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures()})
+    plies = make_plies([rectangle(240, 1200)])
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    assert ply.options and all(o.layout == SINGLE_LAYOUT for o in ply.options)
+    assert all(layout == SINGLE_LAYOUT for _, _, layout in rehearse.seen)
+    # a fold 300 mm off at its worst node puts the other team layout first
+    plies = make_plies([rectangle(1400, 1800)])
+    rehearse = stub({TEAM_LAYOUTS[False]: figures(folded=9), TEAM_LAYOUTS[True]: figures()})
+    result = assign(plies, cell, rehearse=rehearse)
+    assert [o.layout for o in result.plies[0].options] == [TEAM_LAYOUTS[True], TEAM_LAYOUTS[False]]
     assert result.warnings == []
 
 
 def test_a_layout_barely_better_than_the_rims_along_the_axis_does_not_replace_them(cell):
     plies = make_plies([rectangle(1400, 1800)])
-    rehearse = stub({TEAM_LAYOUTS[False]: figures(mean=0.9), TEAM_LAYOUTS[True]: figures(mean=0.3)})
+    corner = figures(folded=1).model_copy(update={"placement_max_mm": 110.0})   # one corner of the coarse mesh
+    rehearse = stub({TEAM_LAYOUTS[False]: corner, TEAM_LAYOUTS[True]: figures(mean=0.3)})
     (ply,) = assign(plies, cell, rehearse=rehearse).plies
     assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
-
-
-def test_a_ply_every_layout_folds_keeps_the_least_bad_with_a_warning(cell):
-    plies = make_plies([rectangle(240, 1200), rectangle(240, 1200, centre=(0.0, 3000.0))])
-    folding = figures(folded=4)
-    rehearse = stub({SINGLE_LAYOUT: folding, TEAM_LAYOUTS[False]: folding, TEAM_LAYOUTS[True]: figures(folded=9, mean=3)})
-    result = assign(plies, cell, rehearse=rehearse)
-    for ply in result.plies:
-        assert ply.infeasible_reason is None and ply.options
-        assert all(o.rehearsal.folded_triangles for o in ply.options)
-    assert len(result.warnings) == 2 and all("folds it when laid" in w for w in result.warnings)
-    assert result.warnings[0].startswith("P1:")

@@ -40,7 +40,9 @@ def test_stage_writes_the_assignment_with_inputs_and_params(tmp_path):
     assert artifact.cell.name == "two-robot track cell" and artifact.cell.sha256 == sha256_file(DEFAULT_CELL)
     assert artifact.robots == ["rob1", "rob2"]
     assert artifact.part_pose is not None and artifact.mold.kind == "cylinder"
-    assert [len(p.options) for p in artifact.plies] == [2, 1]
+    # a single robot each; the team's rims along the mold axis first, then across it (both rehearsed)
+    assert [[o.id for o in p.options] for p in artifact.plies] == [["rob1", "rob2"], ["rob1+rob2", "rob1+rob2:across"]]
+    assert all(o.rehearsal is not None for p in artifact.plies for o in p.options)
 
 
 def test_infeasible_plies_exit_3_naming_each_and_write_nothing(tmp_path):
@@ -91,7 +93,8 @@ def test_three_robot_cell_assigns_with_every_pair_as_a_team(tmp_path):
     artifact = assign.run(run_dir, cell=DEFAULT_CELL.parent / "three_robot.yaml")
     assert artifact.robots == ["rob1", "rob2", "rob3"]
     assert [o.id for o in artifact.plies[0].options] == ["rob1", "rob2", "rob3"]
-    assert [o.id for o in artifact.plies[1].options] == ["rob1+rob2", "rob1+rob3", "rob2+rob3"]
+    along = [o.id for o in artifact.plies[1].options if o.layout == "rims along the mold axis"]
+    assert along == ["rob1+rob2", "rob1+rob3", "rob2+rob3"]
 
 
 def test_missing_plies_json_names_the_stage_to_run(tmp_path):
