@@ -25,14 +25,15 @@ For each ply:
    Every grip on material (``candidates``).
 4. Poses and reach (``poses``): an option that a robot does not reach is dropped with the reason.
 5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
-   `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each layout
-   left is rehearsed; one that tears the ply away (strain over the material's limit, a load over
+   `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each team
+   layout left is rehearsed (a single robot's bar is not: it has no other layout to be compared
+   with, and one bar carries only the ply's weight, a few newtons, which tears nothing, while the
+   size rule bounds its flaps); one that tears the ply away (strain over the material's limit, a load over
    the weaker gripper's holding force) is dropped with that reason. A team's layouts that do not
    (its rims along the mold axis, id ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all
    kept, the one of least `Rehearsal.cost` first (the rims along the axis unless the other is
    better by `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their
-   clearance. A ply whose single robots' layouts all tear is offered to teams; one that every
-   layout tears away is infeasible. A predicted fold ranks a layout (through its cost) but drops
+   clearance. A ply that every layout tears away is infeasible. A predicted fold ranks a layout (through its cost) but drops
    nothing and warns of nothing: on bench_rehearse's plies the coarse model and the full cloth
    disagree on a fold for about one layout in six, and a wrongly dropped layout sends a ply to a
    team whose robots may not keep their clearance.
@@ -218,9 +219,9 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     rehearsal_dropped: set[str] = set()
     memo: dict = {}
 
-    def offered(candidates):
+    def offered(candidates, rehearsing=False):
         options, dropped = reachable(candidates)
-        options, failed = rehearsed(options, rehearse, form, material, table, cell, memo)
+        options, failed = rehearsed(options, rehearse if rehearsing else None, form, material, table, cell, memo)
         rehearsal_dropped.update(failed)
         return options, dropped + failed
 
@@ -239,7 +240,7 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     if not options:
         layouts = (False, True) if rehearse is not None else (False,)
         teams, team_faults = team_candidates(form, material, mass_kg, cell, axis_2d, kins, layouts)
-        options, team_dropped = offered(teams)
+        options, team_dropped = offered(teams, rehearsing=True)
         dropped += team_dropped
     if not singles and not teams:
         parts = [f"alone: {'; '.join(_unique(single_faults))}"]

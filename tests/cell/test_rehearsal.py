@@ -47,7 +47,7 @@ def test_every_option_carries_its_rehearsal_and_its_layout(cell):
     result = assign(plies, cell, rehearse=rehearse_option)
     single, team = result.plies
     assert {o.layout for o in single.options} == {SINGLE_LAYOUT} and len(single.options) == 2
-    assert single.options[0].rehearsal == single.options[1].rehearsal   # one layout, rehearsed once for both robots
+    assert all(o.rehearsal is None for o in single.options)       # one bar: nothing to compare, nothing to tear
     assert team.options and team.options[0].layout in TEAM_LAYOUTS.values()
     for option in team.options:
         assert option.rehearsal.folded_triangles < 2 and option.rehearsal.max_strain < NCF.max_strain
@@ -83,29 +83,20 @@ def test_a_team_layout_that_fails_is_dropped_and_the_other_kept(cell):
     assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away") for d in ply.dropped)
 
 
-def test_a_ply_its_single_layouts_tear_goes_to_a_team(cell):
+def test_a_single_robot_s_bar_is_not_rehearsed(cell):
     plies = make_plies([rectangle(240, 1200)])
-    rehearse = stub({SINGLE_LAYOUT: figures(strain=0.05), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures(mean=2)})
-    result = assign(plies, cell, rehearse=rehearse)
-    options = result.plies[0].options
-    assert [o.layout for o in options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
-    assert all(o.robots == ["rob1", "rob2"] for o in options)
-    assert any("tears away" in d and SINGLE_LAYOUT in d for d in result.plies[0].dropped)
+    rehearse = stub({})
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    assert [o.id for o in ply.options] == ["rob1", "rob2"] and rehearse.seen == []
 
 
 def test_a_predicted_fold_ranks_a_layout_but_drops_none(cell):
-    # a single robot's folding layout stays: the ply does not go to a team
-    rehearse = stub({SINGLE_LAYOUT: figures(folded=4), TEAM_LAYOUTS[False]: figures(), TEAM_LAYOUTS[True]: figures()})
-    plies = make_plies([rectangle(240, 1200)])
-    (ply,) = assign(plies, cell, rehearse=rehearse).plies
-    assert ply.options and all(o.layout == SINGLE_LAYOUT for o in ply.options)
-    assert all(layout == SINGLE_LAYOUT for _, _, layout in rehearse.seen)
-    # a fold 300 mm off at its worst node puts the other team layout first
+    # a fold 300 mm off at its worst node puts the other team layout first; both stay
     plies = make_plies([rectangle(1400, 1800)])
     rehearse = stub({TEAM_LAYOUTS[False]: figures(folded=9), TEAM_LAYOUTS[True]: figures()})
     result = assign(plies, cell, rehearse=rehearse)
     assert [o.layout for o in result.plies[0].options] == [TEAM_LAYOUTS[True], TEAM_LAYOUTS[False]]
-    assert result.warnings == []
+    assert result.warnings == [] and result.plies[0].dropped == []
 
 
 def test_a_layout_barely_better_than_the_rims_along_the_axis_does_not_replace_them(cell):

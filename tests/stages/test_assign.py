@@ -42,7 +42,7 @@ def test_stage_writes_the_assignment_with_inputs_and_params(tmp_path):
     assert artifact.part_pose is not None and artifact.mold.kind == "cylinder"
     # a single robot each; the team's rims along the mold axis first, then across it (both rehearsed)
     assert [[o.id for o in p.options] for p in artifact.plies] == [["rob1", "rob2"], ["rob1+rob2", "rob1+rob2:across"]]
-    assert all(o.rehearsal is not None for p in artifact.plies for o in p.options)
+    assert [[o.rehearsal is not None for o in p.options] for p in artifact.plies] == [[False, False], [True, True]]
 
 
 def test_infeasible_plies_exit_3_naming_each_and_write_nothing(tmp_path):
