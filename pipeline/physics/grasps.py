@@ -24,11 +24,11 @@ its mechanics, without robots:
    over) and the figures of step 2 (strain and loads as held over two frames in a row, `_sustained`):
    a `Rehearsal`.
 
-The figures are predictions on a coarse model: good enough to tell a layout that leaves a flap to
-fold, tears the ply or drags it from one that lays it flat (errors of tens of millimetres against
-a few), not to replace the simulation's millimetres. bench/bench_assign.py measures its time per
-ply and checks its choices against the full model. No pybullet here; positions in metres in the
-cell frame C, flat pattern in mm.
+The figures are predictions on a coarse model, not the simulation's millimetres: its sag, strain
+and loads follow the full cloth's, its folds only roughly (a coarse mesh flips a corner where the
+fine one does not, and misses some folds). bench/bench_rehearse.py measures its time per ply and
+checks its verdicts and choices against the full cloth; the README gives the figures. No pybullet
+here; positions in metres in the cell frame C, flat pattern in mm.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from pipeline.geometry.pose import apply, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
 from pipeline.physics.fabric import Cloth, FabricMaterial
+
 
 @dataclass(frozen=True)
 class ClothModel:
@@ -74,9 +75,10 @@ APPROACH_M, SWING_S, LOWER_M_S, DESCENT_S, PRESS_S, SETTLE_S = 0.1, 0.4, 1.0, 0.
 @dataclass(frozen=True)
 class HeldBar:
     """One gripper of a layout: its footprint on the flat ply (centre (2,) mm and unit axis (2,) in
-    the flat frame, named as an assignment's `Grip` names them; ``length_mm`` along it, ``width_mm`` across), where its centre lands in the cell
-    (``drop_C_mm``, the drop TCP's position) and whether it bends onto the form (a snake bar) or
-    lays its footprint down as a rigid body."""
+    the flat frame, named as an assignment's `Grip` names them; ``length_mm`` along it,
+    ``width_mm`` across), where its centre lands in the cell (``drop_C_mm``, the drop TCP's
+    position) and whether it bends onto the form (a snake bar) or lays its footprint down as a
+    rigid body."""
 
     grip_point_2d: tuple[float, float]
     grip_axis_2d: tuple[float, float]
