@@ -25,18 +25,19 @@ For each ply:
    Every grip on material (``candidates``).
 4. Poses and reach (``poses``): an option that a robot does not reach is dropped with the reason.
 5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
-   `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout): each team
+   `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout). Each team
    layout left is rehearsed (a single robot's bar is not: it has no other layout to be compared
-   with, and one bar carries only the ply's weight, a few newtons, which tears nothing, while the
-   size rule bounds its flaps); one that tears the ply away (strain over the material's limit, a load over
-   the weaker gripper's holding force) is dropped with that reason. A team's layouts that do not
-   (its rims along the mold axis, id ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all
-   kept, the one of least `Rehearsal.cost` first (the rims along the axis unless the other is
-   better by `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their
-   clearance. A ply that every layout tears away is infeasible. A predicted fold ranks a layout (through its cost) but drops
-   nothing and warns of nothing: on bench_rehearse's plies the coarse model and the full cloth
-   disagree on a fold for about one layout in six, and a wrongly dropped layout sends a ply to a
-   team whose robots may not keep their clearance.
+   with, it carries only the ply's weight, a few newtons, and the size rule bounds its flaps). A
+   layout that tears the ply away (strain over the material's limit, a load over the weaker
+   gripper's holding force) is dropped with that reason; a ply that every layout tears away is
+   infeasible. A team's layouts that do not tear (its rims along the mold axis, id
+   ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all kept, the one of least
+   `Rehearsal.cost` first (the rims along the axis unless the other is better by
+   `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their clearance. A
+   predicted fold ranks a layout (through its cost) but drops nothing and warns of nothing: on
+   bench_rehearse's plies the coarse model and the full cloth disagree on a fold for about one
+   layout in five, and a wrongly dropped layout sends a ply to a team whose robots may not keep
+   their clearance.
 
 A ply left with no option gets ``infeasible_reason``; when a gripper of the
 library that the cell does not mount could take it, the reason says so. A ply that
@@ -268,7 +269,7 @@ def assign(
     rehearse: Optional[Rehearse] = None,
 ) -> Assignment:
     """Place the mold and find every ply's options; infeasible plies carry their reason. With
-    ``rehearse``, every layout is rehearsed and chosen by it (step 5 of the module docstring)."""
+    ``rehearse``, every team layout is rehearsed and ranked by it (step 5 of the module docstring)."""
     progress = progress_or_silent(progress)
     kins = kinematics or {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
     mold = place_mold(plies, cell.spec.mold)
