@@ -261,8 +261,26 @@ def conflicts_of(run_dir: Path, instance: Instance, assignment: AssignmentArtifa
     return artifact
 
 
+def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
+    """(job, option) of every option that a safe option of the same robots precedes in its job:
+    a team's second layout (`pipeline.cell.assign`, ``rob1+rob2:across``) is there for when its
+    first is unsafe. The planners cannot tell two layouts apart (they take the same slots), so a
+    spare one left in would be taken as often as the preferred one."""
+    spare = set()
+    for job in instance.jobs:
+        seen = set()
+        for option in job.options:
+            if (job.name, option.id) in unsafe:
+                continue
+            if option.robots in seen:
+                spare.add((job.name, option.id))
+            seen.add(option.robots)
+    return spare
+
+
 def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: Path) -> Instance:
-    """``instance`` under the conflicts of ``found``, without its unsafe options. A ply whose every
+    """``instance`` under the conflicts of ``found``, without its unsafe options and without the
+    layouts a safe one of the same robots precedes (`spare_layouts`). A ply whose every
     option is unsafe (a team whose own robots meet, a robot passing a parked one) is infeasible:
     a plan that crashes the cell is no plan; every such ply is named with its reason."""
     unsafe = {(u.ply, u.option): u.reason for u in found.unsafe}
@@ -280,4 +298,4 @@ def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: P
               for r in found.wait_clashes + found.waits_found_in_simulation),
         tuple(WaitPair(**r.model_dump()) for r in found.wait_pairs),
     )
-    return instance.with_conflicts(conflicts, unsafe)
+    return instance.with_conflicts(conflicts, set(unsafe) | spare_layouts(instance, unsafe))

@@ -227,3 +227,16 @@ def test_the_recorded_cell_is_required_and_never_replaced(run_dir):
         with pytest.raises(BadInput, match="nowhere.yaml not found"):
             plan.run(run_dir, approach="traditional", durations=durations)
     assert not (run_dir / "plan.json").exists()
+
+
+def test_a_team_s_second_layout_is_planned_only_when_its_first_is_unsafe():
+    from pipeline.planning.model import Instance, Job, JobOption
+
+    def job(name, *ids):
+        return Job(name, tuple(JobOption(i, ("rob1", "rob2") if "+" in i else (i,), 1, 2, 1) for i in ids), ())
+
+    instance = Instance(("rob1", "rob2"), (job("A", "rob1+rob2", "rob1+rob2:across"), job("B", "rob1+rob2", "rob1+rob2:across"),
+                                           job("C", "rob1", "rob2")))
+    unsafe = {("B", "rob1+rob2"): "its robots come within 30 mm"}
+    # A keeps its rims along the axis; B, whose first layout is unsafe, its second; C both robots
+    assert plan.spare_layouts(instance, unsafe) == {("A", "rob1+rob2:across")}
