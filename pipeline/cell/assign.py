@@ -46,6 +46,7 @@ will slide down the form once released (``pipeline.cell.hold``) is a warning.
 
 from __future__ import annotations
 
+import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -141,6 +142,9 @@ def ranked(options: list[Option]) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: the one of least `Rehearsal.cost`, an earlier one unless a later one is cheaper
     by `LAYOUT_MARGIN`; the group's other layouts after it, in their order."""
+    def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
+        return option.rehearsal.cost if option.rehearsal is not None else math.inf
+
     groups: dict[tuple, list[Option]] = {}
     for option in options:
         groups.setdefault(tuple(option.robots), []).append(option)
@@ -148,7 +152,7 @@ def ranked(options: list[Option]) -> list[Option]:
     for group in groups.values():
         best = group[0]
         for option in group[1:]:
-            if option.rehearsal.cost < best.rehearsal.cost - LAYOUT_MARGIN:
+            if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
         out += [best] + [o for o in group if o is not best]
     return out
@@ -160,7 +164,8 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     held by other robots only once, through ``memo``; the layouts in threads, one per core); those
     whose layout fails (`rehearsal_fault`) dropped with the reason; the others kept, every layout of
     the same robots, the best first (`ranked`): the plan may need the one whose robots keep their
-    clearance. Without ``rehearse``: the options as they are."""
+    clearance. A layout the cloth cannot rehearse (``rehearse`` raises ValueError) is kept without
+    figures and ranks last. Without ``rehearse``: the options as they are."""
     if rehearse is None:
         return options, []
     memo = {} if memo is None else memo
@@ -168,12 +173,22 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     for option in options:
         missing.setdefault(_layout_key(option), option)
     missing = {key: option for key, option in missing.items() if key not in memo}
+    def attempt(option: Option) -> Rehearsal | str:
+        try:
+            return rehearse(form, option, material, table, cell)
+        except ValueError as error:     # a footprint on no particle, a cloth that diverged
+            return str(error)
+
     # the layouts side by side, one per core (the cloth's substeps release the GIL)
     with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
-        memo.update(zip(missing, pool.map(lambda o: rehearse(form, o, material, table, cell), missing.values())))
+        memo.update(zip(missing, pool.map(attempt, missing.values())))
     kept, dropped = [], []
     for option in options:
-        option.rehearsal = memo[_layout_key(option)]
+        found = memo[_layout_key(option)]
+        if isinstance(found, str):      # kept as it is (no `rehearsal`): the cloth says nothing of it
+            kept.append(option)
+            continue
+        option.rehearsal = found
         fault = rehearsal_fault(option.rehearsal, material, [cell.gripper(g.gripper) for g in option.grips])
         if fault is None:
             kept.append(option)

@@ -127,7 +127,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     ``triangles``), its place in the cell (``goal_C_mm`` (n, 3): ``Mesh_3D`` through the mold's
     X_CP), the placed ``mold``, the ``bars`` of the layout, the flat pattern's pose on the table
     (``X_CF_mm``, `TablePlacement.X_CF_mm`) on the cell's ``table``, and a team's carry spacing (mm,
-    between the bars' centre lines; None: the grip spacing): a `Rehearsal` on the cloth ``model``."""
+    between the bars' centre lines; None: the grip spacing): a `Rehearsal` on the cloth ``model``.
+    ValueError when a bar's footprint covers no particle of the cloth or the cloth diverges."""
     cloth = Cloth(nodes_2d_mm, triangles, material, model.resolution_mm, substep_s=model.substep_s,
                   free_substep_s=model.free_substep_s, damping_per_s=model.damping_per_s)
     X_CF = pose_m_from_mm(X_CF_mm[:3, 3], X_CF_mm[:3, :3])
@@ -194,6 +195,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     settle = max(1, int(round(SETTLE_S / STEP_S)))
     for _ in range(settle):
         cloth.step(SETTLE_S / settle, [collider])
+    if cloth.diverged():
+        raise ValueError("the coarse cloth diverged")
     error = np.linalg.norm(cloth.x - goal, axis=1) * 1000.0
     return Rehearsal(sag_mm=round(sag, 1), max_strain=round(_sustained(strains), 5),
                      max_load_N=round(_sustained(loads), 1),

@@ -105,3 +105,16 @@ def test_a_layout_barely_better_than_the_rims_along_the_axis_does_not_replace_th
     rehearse = stub({TEAM_LAYOUTS[False]: corner, TEAM_LAYOUTS[True]: figures(mean=0.3)})
     (ply,) = assign(plies, cell, rehearse=rehearse).plies
     assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
+
+
+def test_a_layout_the_cloth_cannot_rehearse_is_kept_and_ranked_last(cell):
+    plies = make_plies([rectangle(1400, 1800)])
+
+    def rehearse(form, option, material, table, cell_):
+        if option.layout == TEAM_LAYOUTS[False]:
+            raise ValueError("the coarse cloth diverged")
+        return figures()
+
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[True], TEAM_LAYOUTS[False]]
+    assert ply.options[1].rehearsal is None and ply.dropped == []
