@@ -159,20 +159,19 @@ def ranked(options: list[Option]) -> list[Option]:
 
 
 def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm, material: MaterialProps,
-              table: TablePlacement, cell: Cell, memo: Optional[dict] = None) -> tuple[list[Option], list[str]]:
+              table: TablePlacement, cell: Cell) -> tuple[list[Option], list[str]]:
     """(options kept, dropped): each option rehearsed (its figures in ``rehearsal``; the same layout
-    held by other robots only once, through ``memo``; the layouts in threads, one per core); those
+    held by other robots only once; the layouts in threads, one per core); those
     whose layout fails (`rehearsal_fault`) dropped with the reason; the others kept, every layout of
     the same robots, the best first (`ranked`): the plan may need the one whose robots keep their
     clearance. A layout the cloth cannot rehearse (``rehearse`` raises ValueError) is kept without
     figures and ranks last. Without ``rehearse``: the options as they are."""
     if rehearse is None:
         return options, []
-    memo = {} if memo is None else memo
-    missing = {}
+    layouts: dict[tuple, Option] = {}
     for option in options:
-        missing.setdefault(_layout_key(option), option)
-    missing = {key: option for key, option in missing.items() if key not in memo}
+        layouts.setdefault(_layout_key(option), option)
+
     def attempt(option: Option) -> Rehearsal | str:
         try:
             return rehearse(form, option, material, table, cell)
@@ -180,11 +179,11 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
             return str(error)
 
     # the layouts side by side, one per core (the cloth's substeps release the GIL)
-    with ThreadPoolExecutor(max_workers=max(1, min(len(missing), os.cpu_count() or 1))) as pool:
-        memo.update(zip(missing, pool.map(attempt, missing.values())))
+    with ThreadPoolExecutor(max_workers=max(1, min(len(layouts), os.cpu_count() or 1))) as pool:
+        results = dict(zip(layouts, pool.map(attempt, layouts.values())))
     kept, dropped = [], []
     for option in options:
-        found = memo[_layout_key(option)]
+        found = results[_layout_key(option)]
         if isinstance(found, str):      # kept as it is (no `rehearsal`): the cloth says nothing of it
             kept.append(option)
             continue
@@ -233,11 +232,10 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
                         approach_m=cell.spec.approach_mm / 1000.0)
 
     rehearsal_dropped: set[str] = set()
-    memo: dict = {}
 
     def offered(candidates, rehearsing=False):
         options, dropped = reachable(candidates)
-        options, failed = rehearsed(options, rehearse if rehearsing else None, form, material, table, cell, memo)
+        options, failed = rehearsed(options, rehearse if rehearsing else None, form, material, table, cell)
         rehearsal_dropped.update(failed)
         return options, dropped + failed
 

@@ -590,9 +590,9 @@ class ActionMotions:
               q_now: dict[str, np.ndarray], carry_spacing_m: Optional[float] = None) -> Motion:
         """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X_CT``
         (4×4, m) per robot, from ``q_now`` (where the pick ended). Its segments: carry (a team at
-        ``carry_spacing_m``, to its drop approach poses at that spacing), steady (`STEADY_S` there), drop (the straight descent,
-        a team's grippers going to the drop poses' spacing on it), press (the ``place_seconds``
-        dwell: the release), retreat (to the drop approach poses)."""
+        ``carry_spacing_m``, to its drop approach poses at that spacing), steady (`STEADY_S` there),
+        drop (the straight descent, a team's grippers going to the drop poses' spacing on it), press
+        (the ``place_seconds`` dwell: the release), retreat (to the drop approach poses)."""
         robots = list(robots)
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}

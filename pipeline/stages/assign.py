@@ -2,9 +2,9 @@
 
 Place the mold in the cell, choose for every ply its gripper options (a single
 robot or a two-robot team), compute the pick and drop poses and check that the
-robots reach them (pinocchio IK), and rehearse each grip layout on a coarse cloth
-(``pipeline.physics.grasps``) to keep the one that lays the ply best and drop those
-that tear or fold it. The work is in ``pipeline.cell.assign``.
+robots reach them (pinocchio IK), and rehearse each team layout on a coarse cloth
+(``pipeline.physics.grasps``): those that tear the ply away are dropped, the others
+ranked. The work is in ``pipeline.cell.assign``.
 
 A ply with no option makes the stage fail with exit 3 (``Infeasible``), naming
 every such ply and its reason, and writing nothing: a failing stage leaves no
