@@ -21,6 +21,10 @@ step_seconds: 10.0
 clearance_mm: 50.0
 gripper_library: grippers.yaml
 approach_mm: 100
+# laydown: a team lays its ply down along the form (first contact at the trough's bottom or the
+# crown, then each gripper outward along the surface) instead of lowering it straight; off by
+# default, as measured on issue 12's corpus it did not yet improve placement (README, "Measured").
+laydown: false
 table:
   center: [1600, 0]
   top_z: 850

@@ -192,6 +192,12 @@ class CellFile(Spec):
     )
     gripper_library: str = Field(description="path to the gripper library, relative to the cell file")
     approach_mm: float = Field(100.0, ge=0, description="approach offset above pick and drop poses")
+    laydown: bool = Field(
+        False,
+        description="a two-robot team lays its ply down along the form (first contact, then each gripper outward "
+                    "along the surface: pipeline/cell/laydown.py) instead of lowering it straight onto its drop "
+                    "poses; the plan's durations, the rehearsal and the simulation all follow it",
+    )
     table: TableSpec
     mold: MoldSpec
     robots: list[RobotSpec] = Field(min_length=1)

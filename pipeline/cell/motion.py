@@ -29,6 +29,7 @@ import toppra.constraint
 from scipy.spatial.transform import Rotation, Slerp
 
 from pipeline.artifacts import AssignmentArtifact, Grip, PliesArtifact
+from pipeline.cell.laydown import laydown
 from pipeline.cell.model import Cell
 from pipeline.cell.mold import Mold, place_mold
 from pipeline.cell.robot import RobotKinematics
@@ -365,12 +366,16 @@ class ActionMotions:
     pick: the robots picking there need not swing in under a ply still being lifted), and for a
     single robot sideways towards its own rail, the pose where it waits with the ply. Place:
     straight carry to above the drop approach pose (rotation by slerp), down to it, a
-    `STEADY_S` dwell there (the hanging ply stops swinging), straight descent, release,
-    ``place_seconds`` dwell, straight retreat; the carry and the descent accelerate at
-    `HELD_ACCELERATION_SCALE` of the joints' limits. A team given a
+    `STEADY_S` dwell there (the hanging ply stops swinging), the drop, release,
+    ``place_seconds`` dwell, straight retreat; the carry and the drop accelerate at
+    `HELD_ACCELERATION_SCALE` of the joints' limits. One robot's drop is a straight descent (its bar
+    lays its own grip line first), and so is a team's unless the cell has ``laydown`` on; then,
+    given the placed ``mold``, it is the lay-down along the form (`pipeline.cell.laydown`): down to
+    where its ply first touches, then each gripper outward along the surface to its drop pose, so
+    the free fabric follows the arc still to be laid rather than spanning its chord. A team given a
     ``carry_spacing_m`` (`carry_spacing_mm` of its ply) closes to it on the lift (each TCP half the
-    difference towards the other), carries at it down to above the drop, and goes to its drop poses'
-    (chord) spacing only on the final descent: a ply carried at its flat grip spacing is taut and
+    difference towards the other), carries at it down to above the drop, and goes to the lay-down's
+    spacing only on the drop: a ply carried at its flat grip spacing is taut and
     loads the grippers; at the mold's chord spacing it hangs deep. The carry
     height keeps the lowest point the ply can hang to (its farthest material from a gripper bar,
     `hang_m`) `TRAVEL_CLEARANCE_M` above the mold and the table. Return: straight sideways
@@ -381,14 +386,18 @@ class ActionMotions:
     waypoints), so they move in step at the slower one's pace.
 
     ``kinematics``: a `RobotKinematics` per robot name; ``obstacle_top_m``: the highest point of
-    the mold and the table (`obstacle_top_m`). Deterministic: the same inputs give the same motion,
-    which is what lets the planner's slots match the simulation's motions exactly.
+    the mold and the table (`obstacle_top_m`); ``mold``: the placed mold, which a team's lay-down
+    follows (`CellFile.laydown`; None: every drop is a straight descent). Deterministic: the same
+    inputs give the same motion, which is what lets the planner's slots match the simulation's
+    motions exactly.
     """
 
-    def __init__(self, cell: Cell, kinematics: dict[str, RobotKinematics], obstacle_top_m: float):
+    def __init__(self, cell: Cell, kinematics: dict[str, RobotKinematics], obstacle_top_m: float,
+                 mold: Optional[Mold] = None):
         self.cell = cell
         self.kin = kinematics
         self.obstacle_top_m = obstacle_top_m
+        self.mold = mold
         self.approach_m = cell.spec.approach_mm / 1000.0
         table_x_m = cell.spec.table.spot[0] / 1000.0
         self.home = {}
@@ -442,6 +451,23 @@ class ActionMotions:
         back = -np.mean([X_CT_r[:3, 2] for X_CT_r in X_CT.values()], axis=0)
         back /= np.linalg.norm(back)
         return {r: translated(X_CT_r, back, self.approach_m) for r, X_CT_r in X_CT.items()}
+
+    def _laid_down(self, X_CT: dict[str, np.ndarray]) -> list[dict[str, np.ndarray]]:
+        """The TCP poses over the drop: for a team on a placed mold in a cell with ``laydown`` on
+        (`CellFile.laydown`), its lay-down along the form
+        (`pipeline.cell.laydown.laydown`: from where the ply first touches to the drop poses
+        ``X_CT``, across the bars, which lie along the TCPs' x; each TCP keeps its drop rotation);
+        otherwise the drop poses alone."""
+        if not self.cell.spec.laydown or self.mold is None or len(X_CT) != 2:
+            return [dict(X_CT)]
+        (ra, X_a), (rb, X_b) = X_CT.items()
+        points = laydown(self.mold.surface_C, 1000.0 * X_a[:3, 3], 1000.0 * X_b[:3, 3],
+                         bar_axis=X_a[:3, 0]) / 1000.0
+        return [{ra: pose(p[0], X_a[:3, :3]), rb: pose(p[1], X_b[:3, :3])} for p in points]
+
+    def _arrival(self, X_CT: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Where the drop begins: the approach poses above the first poses of `_laid_down`."""
+        return self._backed_off(self._laid_down(X_CT)[0])
 
     def _retracted(self, robot: str, X_CT: np.ndarray) -> np.ndarray:
         """``X_CT`` moved sideways towards the robot's own rail by up to `RETRACT_M` (keeping
@@ -531,7 +557,7 @@ class ActionMotions:
         `TRAVEL_CLEARANCE_M` above the mold and the table, and no lower than the drop approach poses
         or the lifted poses above the table."""
         robots = list(robots)
-        pre = self._backed_off(X_CT_drop)
+        pre = self._arrival(X_CT_drop)
         lifted = self._backed_off({r: grip_pose(grips[r], "pick") for r in robots})
         hang = hang_m(np.asarray(nodes_2d_mm, float), [grips[r] for r in robots],
                       [self.cell.gripper(grips[r].gripper).length_mm for r in robots])
@@ -590,22 +616,24 @@ class ActionMotions:
               q_now: dict[str, np.ndarray], carry_spacing_m: Optional[float] = None) -> Motion:
         """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X_CT``
         (4×4, m) per robot, from ``q_now`` (where the pick ended). Its segments: carry (a team at
-        ``carry_spacing_m``, to its drop approach poses at that spacing), steady (`STEADY_S` there),
-        drop (the straight descent, a team's grippers going to the drop poses' spacing on it), press
-        (the ``place_seconds`` dwell: the release), retreat (to the drop approach poses)."""
+        ``carry_spacing_m``, to the approach poses where the drop begins, at that spacing), steady
+        (`STEADY_S` there), drop (the straight descent; where the cell has ``laydown`` on, a
+        team's down to where its ply first touches the form and then along the form to the drop
+        poses, `_laid_down`), press (the ``place_seconds`` dwell: the release), retreat (to the
+        drop approach poses)."""
         robots = list(robots)
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
-        pre = self._backed_off(X_CT)
+        pre, arrival = self._backed_off(X_CT), self._arrival(X_CT)
         travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
         high_a, high_b = {}, {}
         for r in robots:
             high_a[r] = start[r].copy()
             high_a[r][2, 3] = travel_z
-            high_b[r] = pre[r].copy()
+            high_b[r] = arrival[r].copy()
             high_b[r][2, 3] = travel_z
         high_a, high_b = at_spacing(high_a, carry_spacing_m), at_spacing(high_b, carry_spacing_m)
-        arrive = at_spacing(pre, carry_spacing_m)  # the drop approach poses at the carry spacing
+        arrive = at_spacing(arrival, carry_spacing_m)  # where the drop begins, at the carry spacing
         legs = {r: [start[r], high_a[r], high_b[r], arrive[r]] for r in robots}
         try:
             carry = self._cartesian(legs, q_now)
@@ -615,7 +643,9 @@ class ActionMotions:
         segments.append(carried)
         steady = JointTrajectory.hold(np.concatenate([carry[r][-1] for r in robots]), STEADY_S)
         segments.append(Segment("steady", steady, carried.columns))
-        down = self._cartesian({r: [arrive[r], X_CT[r]] for r in robots}, {r: carry[r][-1] for r in robots})
+        stages = self._laid_down(X_CT)
+        down = self._cartesian({r: [arrive[r]] + [stage[r] for stage in stages] for r in robots},
+                               {r: carry[r][-1] for r in robots})
         drop = self._timed("drop", robots, down, held=True)
         segments.append(drop)
         dwell = max(self.cell.gripper(grips[r].gripper).place_seconds for r in robots)

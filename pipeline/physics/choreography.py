@@ -23,6 +23,7 @@ import numpy as np
 
 from pipeline.artifacts import Action, AssignmentArtifact, PlanArtifact, PliesArtifact, SlotOverrun
 from pipeline.cell.model import Cell
+from pipeline.cell.mold import Mold
 from pipeline.cell.motion import ActionMotions, Motion, MotionError, grip_pose
 from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible
@@ -120,15 +121,17 @@ class Choreographer:
     """
 
     def __init__(self, cell: Cell, assignment: AssignmentArtifact, plies: PliesArtifact,
-                 kinematics: dict[str, RobotKinematics], unit_s: float, obstacle_top_m: float):
-        """``obstacle_top_m``: the highest point of the mold and the table (the carry passes above it)."""
+                 kinematics: dict[str, RobotKinematics], unit_s: float, obstacle_top_m: float,
+                 mold: Optional[Mold] = None):
+        """``obstacle_top_m``: the highest point of the mold and the table (the carry passes above
+        it); ``mold``: where the assignment placed it (a team lays its ply down along it)."""
         self.cell = cell
         self.assignment = assignment
         self.flat = {p.name: np.asarray(p.mesh.nodes_2d, float) for p in plies.plies}
         self.material = {p.name: plies.material(p.material) for p in plies.plies}
         self.kin = kinematics
         self.unit_s = unit_s
-        self.moves = ActionMotions(cell, kinematics, obstacle_top_m)
+        self.moves = ActionMotions(cell, kinematics, obstacle_top_m, mold)
         self.home = self.moves.home
 
     def _grips(self, action: Action):

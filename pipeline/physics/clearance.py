@@ -211,7 +211,7 @@ class ConflictTimer:
         self.unit_s, self.period_s, self.dt = unit_s, period_s, dt_s
         self.clearance_m = clearance_mm / 1000.0
         kin = {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
-        self.moves = ActionMotions(cell, kin, obstacle_top_m(cell, mold))
+        self.moves = ActionMotions(cell, kin, obstacle_top_m(cell, mold), mold)
         self.plies = {p.name: p for p in plies.plies}
         self.materials = {p.name: plies.material(p.material) for p in plies.plies}
         self.world = ClearanceWorld(cell)

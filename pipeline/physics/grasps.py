@@ -15,9 +15,11 @@ its mechanics, without robots:
 3. the hanging ply moved rigidly (the fit of the pinned particles onto their places in the form)
    to `APPROACH_M` plus its sag above its place, along the form's mean normal under the bars (so
    nothing of it is in the form yet), and left to swing in `SWING_S`;
-4. lowered at `LOWER_M_S` to `APPROACH_M` above its place (the carry coming down to the drop
-   approach pose; the hanging fabric meets the form), then the bars onto their places in
-   `DESCENT_S` (a team going from carry to drop spacing; a deformable bar bending onto the form),
+4. lowered at `LOWER_M_S` to `APPROACH_M` above where the drop begins (the carry coming down to
+   the drop approach pose), then in `DESCENT_S` one bar straight onto its place (a deformable bar
+   bending onto the form) and so a team, or, in a cell with ``laydown`` on, a team down to where
+   its ply first touches the form and in `LAYDOWN_S` each bar outward along it to its place (its
+   lay-down, `pipeline.cell.laydown`, as the robots do);
    pressed, released; the ply settles `SETTLE_S` on the mold's surface (no plies below) with its
    friction and tack;
 5. the predicted placement error (the particles against their places), folds (triangles turned
@@ -40,6 +42,7 @@ import numpy as np
 
 from pipeline.artifacts import MaterialProps, Option, Rehearsal, TablePlacement
 from pipeline.cell.form import PlyForm
+from pipeline.cell.laydown import laydown
 from pipeline.cell.model import Cell, TableSpec
 from pipeline.cell.mold import Mold
 from pipeline.cell.motion import carry_spacing_mm, hang_m
@@ -69,7 +72,7 @@ bench/bench_rehearse.py checks the coarse model's choices against."""
 STEP_S = 0.05
 """The rehearsal's frame: pins are driven and figures measured every STEP_S."""
 LIFT_CLEARANCE_M, LIFT_S, HANG_S = 0.15, 1.0, 0.5
-APPROACH_M, SWING_S, LOWER_M_S, DESCENT_S, PRESS_S, SETTLE_S = 0.1, 0.4, 1.0, 0.4, 0.2, 1.0
+APPROACH_M, SWING_S, LOWER_M_S, DESCENT_S, LAYDOWN_S, PRESS_S, SETTLE_S = 0.1, 0.4, 1.0, 0.4, 1.0, 0.2, 1.0
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,8 @@ class HeldBar:
     the flat frame, named as an assignment's `Grip` names them; ``length_mm`` along it,
     ``width_mm`` across), where its centre lands in the cell (``drop_C_mm``, the drop TCP's
     position) and whether it bends onto the form (a snake bar) or lays its footprint down as a
-    rigid body."""
+    rigid body; ``drop_axis_C``: its direction there (the drop TCP's x; None: a team's lay-down
+    runs straight from grip to grip)."""
 
     grip_point_2d: tuple[float, float]
     grip_axis_2d: tuple[float, float]
@@ -86,6 +90,7 @@ class HeldBar:
     width_mm: float
     drop_C_mm: tuple[float, float, float]
     deformable: bool = True
+    drop_axis_C: Optional[tuple[float, float, float]] = None
 
 
 def _fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,12 +127,14 @@ def _sustained(values: list[float]) -> float:
 
 def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarray, mold: Mold,
              material: FabricMaterial, bars: Sequence[HeldBar], X_CF_mm: np.ndarray, table: TableSpec,
-             carry_spacing_mm: Optional[float] = None, model: ClothModel = COARSE) -> Rehearsal:
+             carry_spacing_mm: Optional[float] = None, model: ClothModel = COARSE,
+             lay_down: bool = False) -> Rehearsal:
     """Rehearse one layout (see the module docstring): the ply's flat mesh (``nodes_2d_mm`` (n, 2),
     ``triangles``), its place in the cell (``goal_C_mm`` (n, 3): ``Mesh_3D`` through the mold's
     X_CP), the placed ``mold``, the ``bars`` of the layout, the flat pattern's pose on the table
     (``X_CF_mm``, `TablePlacement.X_CF_mm`) on the cell's ``table``, and a team's carry spacing (mm,
-    between the bars' centre lines; None: the grip spacing): a `Rehearsal` on the cloth ``model``.
+    between the bars' centre lines; None: the grip spacing): a `Rehearsal` on the cloth ``model``;
+    ``lay_down``: a team lays the ply down along the form (the cell's ``laydown``).
     ValueError when a bar's footprint covers no particle of the cloth or the cloth diverges."""
     cloth = Cloth(nodes_2d_mm, triangles, material, model.resolution_mm, substep_s=model.substep_s,
                   free_substep_s=model.free_substep_s, damping_per_s=model.damping_per_s)
@@ -148,16 +155,21 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     spacing_m = None if carry_spacing_mm is None else carry_spacing_mm / 1000.0
     sag, strains, loads = 0.0, [], []
 
-    def move(targets_from: list[np.ndarray], targets_to: list[np.ndarray], seconds: float, measure: str = ""):
-        """Drive the pins from ``targets_from`` to ``targets_to`` in ``seconds``; measure the strain
+    def move(targets_from: list[np.ndarray], targets_to: list[np.ndarray], seconds: float, measure: str = "",
+             via: Sequence[list[np.ndarray]] = ()):
+        """Drive the pins from ``targets_from`` through the stages ``via`` to ``targets_to`` in
+        ``seconds`` (at rest at both ends, at an even pace between the stages); measure the strain
         (``measure`` "strain"), and the sag and loads too ("transport"), as the simulation does."""
         nonlocal sag
+        stages = [targets_from, *via, targets_to]
         frames = max(1, int(round(seconds / STEP_S)))
         for f in range(1, frames + 1):
             s = f / frames
-            s = s * s * (3.0 - 2.0 * s)      # at rest at both ends
-            for key, a, b in zip(keys, targets_from, targets_to):
-                cloth.drive_points(key, a + s * (b - a))
+            s = (s * s * (3.0 - 2.0 * s)) * (len(stages) - 1)
+            k = min(int(s), len(stages) - 2)
+            for i, key in enumerate(keys):
+                a, b = stages[k][i], stages[k + 1][i]
+                cloth.drive_points(key, a + (s - k) * (b - a))
             cloth.step(seconds / frames, [table_top, collider])
             if measure:
                 strains.append(cloth.max_strain())
@@ -180,15 +192,25 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
         else:                   # a rigid footprint, fitted onto its place
             R, t = _fit(flat, goal[idx])
             places.append(flat @ R.T + t)
+    # with ``lay_down`` a team lays its ply down along the form, as the robots then do: each bar from
+    # where the ply first touches out to its place (`pipeline.cell.laydown`); else straight down
+    if lay_down and len(bars) == 2:
+        path = laydown(mold.surface_C, 1000.0 * dropped[0], 1000.0 * dropped[1],
+                       bar_axis=bars[0].drop_axis_C) / 1000.0
+        stages = [[p + (c - d) for p, c, d in zip(places, row, dropped)] for row in path]
+    else:
+        stages = [places]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
-    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in places], dropped, spacing_m)
-    above = _at_spacing([p + APPROACH_M * normal for p in places], dropped, spacing_m)
+    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in stages[0]], dropped, spacing_m)
+    above = _at_spacing([p + APPROACH_M * normal for p in stages[0]], dropped, spacing_m)
     R, t = _fit(np.concatenate(lifted), np.concatenate(high))    # the hanging ply clear of the form
     cloth.move_rigidly(R, t)
     moved = [p @ R.T + t for p in lifted]
     move(moved, high, SWING_S, "transport")
     move(high, above, max(STEP_S, sag / 1000.0 / LOWER_M_S), "strain")
-    move(above, places, DESCENT_S, "strain")
+    move(above, stages[0], DESCENT_S, "strain")
+    if len(stages) > 1:
+        move(stages[0], stages[-1], LAYDOWN_S, "strain", via=stages[1:-1])
     move(places, places, PRESS_S)
     for key in keys:
         cloth.release(key)
@@ -212,8 +234,9 @@ def rehearse_option(form: PlyForm, option: Option, material: MaterialProps, tabl
     a team carried at its `pipeline.cell.motion.carry_spacing_mm`, as the robots carry it."""
     grippers = [cell.gripper(g.gripper) for g in option.grips]
     bars = [HeldBar(tuple(g.grip_point_2d), tuple(g.grip_axis_2d or (1.0, 0.0)), spec.length_mm, spec.width_mm,
-                    tuple(g.drop_tcp.position), spec.deformable) for g, spec in zip(option.grips, grippers)]
+                    tuple(g.drop_tcp.position), spec.deformable, tuple(np.asarray(g.drop_tcp.rotation)[:, 0]))
+            for g, spec in zip(option.grips, grippers)]
     spacing = carry_spacing_mm(option.grips, grippers, form.nodes_2d, material)
     goal_C_mm = apply(form.mold.X_CP, form.nodes_3d)
     return rehearse(form.nodes_2d, form.triangles, goal_C_mm, form.mold, FabricMaterial.from_props(material), bars,
-                    table.X_CF_mm(), cell.spec.table, spacing, model)
+                    table.X_CF_mm(), cell.spec.table, spacing, model, cell.spec.laydown)

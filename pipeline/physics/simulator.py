@@ -287,7 +287,7 @@ def simulate(
     """
     wall0 = time.perf_counter()
     kin = {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
-    choreo = Choreographer(cell, assignment, plies, kin, unit_s, obstacle_top_m(cell, mold)).build(
+    choreo = Choreographer(cell, assignment, plies, kin, unit_s, obstacle_top_m(cell, mold), mold).build(
         selected_actions(plan, max_plies))
     process_end = choreo.end_s + SETTLE_MAX_S
     scene = Scene(cell, mold_solid_m(mold))

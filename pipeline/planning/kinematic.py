@@ -50,8 +50,8 @@ class KinematicTimer:
 
     def __init__(self, cell: Cell, assignment: AssignmentArtifact, plies: PliesArtifact):
         kinematics = {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
-        top = obstacle_top_m(cell, assigned_mold(assignment, plies, cell))
-        self.moves = ActionMotions(cell, kinematics, top)
+        mold = assigned_mold(assignment, plies, cell)
+        self.moves = ActionMotions(cell, kinematics, obstacle_top_m(cell, mold), mold)
         self.flat = {p.name: np.asarray(p.mesh.nodes_2d, float) for p in plies.plies}
         self.material = {p.name: plies.material(p.material) for p in plies.plies}
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pipeline.artifacts import Grip, MaterialProps, Pose
-from pipeline.cell.model import load_cell
+from pipeline.cell.model import Cell, load_cell
 from pipeline.cell.motion import (
     HELD_ACCELERATION_SCALE,
     RETRACT_KEEP_M,
@@ -20,9 +20,13 @@ from pipeline.cell.motion import (
     solve_path,
     time_parameterise,
 )
+from pipeline.cell.laydown import first_contact, laydown
+from pipeline.cell.mold import Mold
+from pipeline.cell.poses import tcp_rotation
 from pipeline.cell.robot import RobotKinematics
 from pipeline.cell.spacing import team_spacing_limits
 from pipeline.errors import Infeasible
+from pipeline.geometry.surface import Surface
 
 
 def test_time_parameterisation_respects_velocity_and_acceleration_limits():
@@ -257,3 +261,43 @@ def test_at_spacing_moves_two_poses_along_the_line_between_them():
     assert np.array_equal(moved["rob1"][:3, :3], X["rob1"][:3, :3])
     assert np.array_equal(at_spacing({"rob1": X["rob1"]}, 0.290)["rob1"], X["rob1"])  # one robot: kept
     assert all(np.array_equal(at_spacing(X, None)[r], X[r]) for r in X)
+
+
+def test_a_team_lays_its_ply_down_along_a_trough_from_its_bottom(moves):
+    """In a cell with ``laydown`` on, on a concave form (radius 2 m, axis along the cell's x, bottom
+    at z = 1 m), a team with its grips 1200 mm of arc apart across the trough first lowers the ply
+    onto the bottom, then moves its grippers outward and down the arc to their drop poses: never as
+    far apart as the fabric between them, and its drop takes longer than the straight descent that
+    the same team makes in the default cell."""
+    surface = Surface.cylinder([0.0, 0.0, 3000.0], [1.0, 0.0, 0.0], 2000.0, True, [0.0, 0.0, -1.0])
+    mold = Mold(surface, np.eye(4), (-1500.0, 1500.0), (3000.0, 7000.0), 50.0)
+    drops = surface.points(np.array([[-600.0, 5200.0], [600.0, 5200.0]]), 0.3)
+    grips = {}
+    for robot, drop, y in (("rob1", drops[0], -600.0), ("rob2", drops[1], 600.0)):
+        R = tcp_rotation(np.array([1.0, 0.0, 0.0]), surface.normals(drop[None])[0])
+        grips[robot] = _grip(robot, [1600.0, y, 851.0], drop.tolist()).model_copy(
+            update={"grip_point_2d": [0.0, y], "drop_tcp": Pose(position=drop.tolist(), rotation=R.tolist())})
+    nodes = np.array([[-400.0, -650.0], [400.0, -650.0], [400.0, 650.0], [-400.0, 650.0]])
+    cell = moves.cell
+    laying_cell = Cell(cell.path, cell.spec.model_copy(update={"laydown": True}), cell.library)
+    laying = ActionMotions(laying_cell, moves.kin, moves.obstacle_top_m, mold)
+    _, place, _ = laying.cycle(["rob1", "rob2"], grips, nodes)
+    # the cell's default (laydown off): the straight descent, with or without the mold given
+    _, straight, _ = ActionMotions(cell, moves.kin, moves.obstacle_top_m, mold).cycle(["rob1", "rob2"], grips, nodes)
+    _, unmolded, _ = moves.cycle(["rob1", "rob2"], grips, nodes)
+    assert [s.trajectory.duration_s for s in straight.segments] == [s.trajectory.duration_s for s in unmolded.segments]
+    drop = next(s for s in place.segments if s.name == "drop")
+    tcps = []
+    for t in np.linspace(0.0, drop.trajectory.duration_s, 300):
+        q = drop.trajectory(t)
+        tcps.append([1000.0 * moves.kin[r].fk(q[drop.columns[r]])[:3, 3] for r in ("rob1", "rob2")])
+    tcps = np.array(tcps)
+    path = laydown(surface, drops[0], drops[1], bar_axis=[1.0, 0.0, 0.0])
+    assert path[0, 0, 2] > drops[0, 2] + 30.0  # the first contact holds the grips above their drops
+    assert np.min(np.linalg.norm(tcps - path[0][None], axis=2).max(axis=1)) < 3.0  # it passes there
+    np.testing.assert_allclose(tcps[-1], drops, atol=1.0)
+    assert np.linalg.norm(tcps[:, 1] - tcps[:, 0], axis=1).max() < 1200.0
+    # the lowest point between the grips, the trough's bottom, is where the fabric goes first
+    assert first_contact(surface, drops[0], drops[1]) == pytest.approx(0.5)
+    straight_drop = next(s for s in straight.segments if s.name == "drop")
+    assert drop.trajectory.duration_s > straight_drop.trajectory.duration_s

@@ -29,19 +29,21 @@ def bars_at(form: PlyForm, index: int, across_mm, mold, length_mm=1800.0):
     return bars
 
 
-def rehearse(cell, tool: str, across_mm, spacing_mm=None, model=grasps.COARSE):
+def rehearse(cell, tool: str, across_mm, spacing_mm=None, model=grasps.COARSE, lay_down=False):
     plies = make_plies([rectangle(800, 1600)], tool=tool)
     mold = place_mold(plies, cell.spec.mold)
     form = PlyForm(plies.plies[0], mold)
     table = table_placement(form, cell.spec.table, form.mold_axis_2d())
     bars = bars_at(form, 0, across_mm, mold)
     return grasps.rehearse(form.nodes_2d, form.triangles, apply(mold.X_CP, form.nodes_3d), mold,
-                           FabricMaterial.from_props(NCF), bars, table.X_CF_mm(), cell.spec.table, spacing_mm, model)
+                           FabricMaterial.from_props(NCF), bars, table.X_CF_mm(), cell.spec.table, spacing_mm, model,
+                           lay_down)
 
 
+@pytest.mark.parametrize("lay_down", [False, True])
 @pytest.mark.parametrize("tool", ["plane", "cylinder"])
-def test_two_bars_at_the_rims_lay_the_ply_where_it_belongs(cell, tool):
-    result = rehearse(cell, tool, (-340.0, 340.0), spacing_mm=675.0)
+def test_two_bars_at_the_rims_lay_the_ply_where_it_belongs(cell, tool, lay_down):
+    result = rehearse(cell, tool, (-340.0, 340.0), spacing_mm=675.0, lay_down=lay_down)
     assert result.folded_triangles == 0
     assert result.placement_mean_mm < 2.0 and result.placement_max_mm < 5.0
     assert 0.0 < result.max_strain < NCF.max_strain

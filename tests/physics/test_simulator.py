@@ -145,7 +145,7 @@ def test_kinematic_slots_cover_the_motions_the_robots_make(case):
                         makespan=outcome.makespan, time_unit="s", solve_seconds=0.0, lower_bound=None,
                         durations="kinematic", actions=actions)
     kin = {r: RobotKinematics(cell, r) for r in ("rob1", "rob2")}
-    choreo = Choreographer(cell, assignment, plies, kin, 1.0, obstacle_top_m(cell, mold)).build(selected_actions(plan, None))
+    choreo = Choreographer(cell, assignment, plies, kin, 1.0, obstacle_top_m(cell, mold), mold).build(selected_actions(plan, None))
     assert choreo.overruns == []
     for played in choreo.played:
         assert played.start_s == pytest.approx(played.action.start)  # nothing was held up

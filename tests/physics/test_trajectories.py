@@ -32,7 +32,7 @@ def run(tmp_path_factory):
         (run_dir / name).write_text(dump_artifact(artifact))
     stage.run(run_dir, video=False)
     kin = {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
-    choreo = Choreographer(cell, assignment, plies, kin, cell.spec.step_seconds, obstacle_top_m(cell, mold)).build(
+    choreo = Choreographer(cell, assignment, plies, kin, cell.spec.step_seconds, obstacle_top_m(cell, mold), mold).build(
         selected_actions(plan, None))
     program = load_artifact(run_dir / "trajectories.json", TrajectoriesArtifact, stage_hint="layup simulate")
     return run_dir, cell, plan, kin, choreo, program
