@@ -10,6 +10,7 @@ and freezes a settled ply into the `LaidStack`; `outcome` hands the figures on a
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -31,6 +32,11 @@ SETTLE_MIN_S, SETTLE_MAX_S = 1.0, 4.0
 """After its last release a ply settles at least/at most this long before it is frozen into the stack."""
 SETTLE_SPEED_M_S = 0.005
 """…and it is frozen early once no particle moves faster than this."""
+HELD_S = 0.05
+"""Strain and gripper loads count as held for this long (their least over the last HELD_S): a
+tear-away is a pull the grip cannot hold, not the one frame in which the particle model snaps
+where a flap meets the form (measured on issue 12's corpus: 6.2 % for 16 ms, 0.1 % on either
+side). The coarse rehearsal counts them alike (`pipeline.physics.grasps._sustained`)."""
 
 TcpPoses = Callable[[str, float], np.ndarray]
 """``X_CT(robot, t_s)``: the pose (4, 4), metres, of a robot's TCP at a process time."""
@@ -60,6 +66,7 @@ class PlyState:
     max_strain: float = 0.0
     max_load_N: float = 0.0
     broke_away: bool = False
+    recent: deque = field(default_factory=deque)  # (t_s, strain, heaviest load N, its share of its grip's hold)
     pins_T: dict[str, np.ndarray] = field(default_factory=dict)  # robot → its pinned particles in its TCP frame T
     pressing_from: float = np.inf  # when the drop descent starts: from then the grippers press the ply on
     conform: dict[str, tuple] = field(default_factory=dict)  # robot → (t0, t1, goal of its pins)
@@ -110,19 +117,26 @@ class PlyState:
     def measure(self, t_s: float) -> None:
         """Strain while held; sag and gripper loads during the transport, i.e. until the drop descent
         begins: from then the ply lies into the form below the grippers (no sag) and the grippers press
-        it on (a push, no pull on the grip)."""
+        it on (a push, no pull on the grip). Strain and loads as held for `HELD_S`; the ply tears away
+        when either is beyond its limit (the material's ``max_strain``, a grip's ``holding_force_N``)."""
         if self.phase != "held":
             return
         cloth = self.cloth
         transport = t_s < self.pressing_from
         if transport:
             self.max_sag_mm = max(self.max_sag_mm, cloth.sag_mm())
-        strain = cloth.max_strain()
-        self.max_strain = max(self.max_strain, strain)
         loads = cloth.gripper_loads_N() if transport else {}
-        if loads:
-            self.max_load_N = max(self.max_load_N, max(loads.values()))
-        if strain > self.material.max_strain or any(loads[k] > self.grips[k][1].holding_force_N for k in loads):
+        heaviest = max(loads.values(), default=0.0)
+        share = max((loads[k] / self.grips[k][1].holding_force_N for k in loads), default=0.0)
+        self.recent.append((t_s, cloth.max_strain(), heaviest, share))
+        while len(self.recent) > 1 and t_s - self.recent[1][0] >= HELD_S - 1e-9:
+            self.recent.popleft()
+        if t_s - self.recent[0][0] < HELD_S - 1e-9:
+            return                       # not yet held for HELD_S
+        strain, load, share = (min(column) for column in list(zip(*self.recent))[1:])
+        self.max_strain = max(self.max_strain, strain)
+        self.max_load_N = max(self.max_load_N, load)
+        if strain > self.material.max_strain or share > 1.0:
             self.broke_away = True
 
     def settled(self, t_s: float) -> bool:

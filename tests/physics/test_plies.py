@@ -1,0 +1,63 @@
+"""A held ply's figures: strain and gripper loads count as held for `HELD_S`, so one frame's snap
+of the particle model is no tear-away, and a pull that lasts is."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from pipeline.physics.plies import HELD_S, PlyState
+
+FRAME_S = 1.0 / 60.0
+
+
+class Trace:
+    """A cloth that reports the strain and loads it is told to, frame by frame."""
+
+    def __init__(self):
+        self.strain, self.loads = 0.0, {"rob1": 10.0}
+
+    def max_strain(self):
+        return self.strain
+
+    def gripper_loads_N(self):
+        return dict(self.loads)
+
+    def sag_mm(self):
+        return 50.0
+
+
+def held_ply(cloth) -> PlyState:
+    state = PlyState(name="P1", index=0, cloth=cloth, material=SimpleNamespace(max_strain=0.03),
+                     grips={"rob1": (None, SimpleNamespace(holding_force_N=100.0))}, goal_C_m=np.zeros((1, 3)),
+                     form_C_m=None, nodes_2d_mm=np.zeros((1, 2)), X_PC_mm=np.eye(4), nodes_3d_P_mm=np.zeros((1, 3)),
+                     direction_deg=0.0, lost_mm=100.0)
+    state.phase = "held"
+    return state
+
+
+def play(state, cloth, frames, strain=0.005, load=10.0, t0=0.0):
+    for k in range(frames):
+        cloth.strain, cloth.loads = strain, {"rob1": load}
+        state.measure(t0 + k * FRAME_S)
+    return t0 + frames * FRAME_S
+
+
+def test_a_one_frame_snap_is_no_tear_away():
+    cloth = Trace()
+    state = held_ply(cloth)
+    t = play(state, cloth, 30)
+    t = play(state, cloth, 1, strain=0.062, load=400.0, t0=t)      # one frame: far past both limits
+    play(state, cloth, 30, t0=t)
+    assert not state.broke_away
+    assert state.max_strain == pytest.approx(0.005) and state.max_load_N == pytest.approx(10.0)
+
+
+@pytest.mark.parametrize("strain, load", [(0.04, 10.0), (0.005, 150.0)])
+def test_a_pull_held_past_its_limit_tears_the_ply_away(strain, load):
+    cloth = Trace()
+    state = held_ply(cloth)
+    t = play(state, cloth, 30)
+    play(state, cloth, int(np.ceil(HELD_S / FRAME_S)) + 1, strain=strain, load=load, t0=t)
+    assert state.broke_away
+    assert state.max_strain == pytest.approx(strain) and state.max_load_N == pytest.approx(load)
