@@ -18,9 +18,10 @@ simulated placement (the README's figures).
 The section runs across the bars (grips staggered along their bars keep their stagger) on a
 straight line in the surface's developable coordinates: a geodesic, so its length is the
 fabric's between the grip lines. A single bar lays its own grip line first (its drop descends
-along the form's normal, `pipeline.cell.motion`), so this is for teams. Used by the robots' place motion (`pipeline.cell.motion.ActionMotions.place`, which the
-plan's durations time) and by the grip rehearsal (`pipeline.physics.grasps`). Units: those of the
-surface and the points given (the same for both); no physics here.
+along the form's normal, `pipeline.cell.motion`), so this is for teams. Used by the robots' place
+motion (`pipeline.cell.motion.ActionMotions.place`, which the plan's durations time) and by the
+grip rehearsal (`pipeline.physics.grasps`). Units: those of the surface and the points given (the
+same for both); no physics here.
 """
 
 from __future__ import annotations
@@ -76,8 +77,14 @@ def first_contact(surface: Surface, p_a, p_b, up=(0.0, 0.0, 1.0), unit_mm: float
     """The fraction (0 at ``p_a``'s grip line, 1 at ``p_b``'s) across the section between the two
     drop points where the ply touches first (see the module docstring; heights averaged along the
     bars); ``unit_mm``: mm per unit of the points; ``bar_axis``: as `laydown`."""
-    section_a, section_b, height = _sections(surface, np.asarray(p_a, float), np.asarray(p_b, float),
-                                             None if bar_axis is None else np.asarray(bar_axis, float), unit_mm)
+    sections = _sections(surface, np.asarray(p_a, float), np.asarray(p_b, float),
+                         None if bar_axis is None else np.asarray(bar_axis, float), unit_mm)
+    return _first_contact(surface, *sections, up, unit_mm)
+
+
+def _first_contact(surface: Surface, section_a: np.ndarray, section_b: np.ndarray, height: float, up,
+                   unit_mm: float) -> float:
+    """`first_contact` on the two sections of `_sections`."""
     u = np.linspace(0.0, 1.0, SECTION_SAMPLES)
     up = unit(np.asarray(up, float))
     z = 0.5 * (_points(surface, section_a, height, u) @ up + _points(surface, section_b, height, u) @ up)
@@ -98,8 +105,8 @@ def laydown(surface: Surface, p_a, p_b, up=(0.0, 0.0, 1.0), unit_mm: float = 1.0
     the straight line from grip to grip."""
     p_a, p_b = np.asarray(p_a, float), np.asarray(p_b, float)
     bar_axis = None if bar_axis is None else np.asarray(bar_axis, float)
-    u0 = first_contact(surface, p_a, p_b, up, unit_mm, bar_axis)
     section_a, section_b, height = _sections(surface, p_a, p_b, bar_axis, unit_mm)
+    u0 = _first_contact(surface, section_a, section_b, height, up, unit_mm)
     length = float(np.linalg.norm(section_a[1] - section_a[0]))
     out = np.empty((stages + 1, 2, 3))
     for k, tau in enumerate(np.linspace(0.0, 1.0, stages + 1)):

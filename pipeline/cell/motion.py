@@ -624,7 +624,8 @@ class ActionMotions:
         robots = list(robots)
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
-        pre, arrival = self._backed_off(X_CT), self._arrival(X_CT)
+        stages = self._laid_down(X_CT)
+        pre, arrival = self._backed_off(X_CT), self._backed_off(stages[0])  # arrival: as `_arrival`
         travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
         high_a, high_b = {}, {}
         for r in robots:
@@ -643,7 +644,6 @@ class ActionMotions:
         segments.append(carried)
         steady = JointTrajectory.hold(np.concatenate([carry[r][-1] for r in robots]), STEADY_S)
         segments.append(Segment("steady", steady, carried.columns))
-        stages = self._laid_down(X_CT)
         down = self._cartesian({r: [arrive[r]] + [stage[r] for stage in stages] for r in robots},
                                {r: carry[r][-1] for r in robots})
         drop = self._timed("drop", robots, down, held=True)
