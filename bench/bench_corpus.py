@@ -1,7 +1,7 @@
 """The whole pipeline, simulation included, on generated plybooks: the distribution of verdicts.
 
     .venv/bin/python bench/bench_corpus.py [--parts 20] [--seed0 3000] [--plies 5 20] [--out bench/out/corpus]
-                                           [--max-slope DEG] [--min-radius MM]
+                                           [--max-slope DEG] [--min-radius MM] [--max-across MM]
                                            [--workers N] [--address ADDR] [--resume]
 
 Parts from tests/factories/generator.py (flat, concave and convex tools of radius 0.8–5 m, axes
@@ -17,6 +17,9 @@ measurement's time and wall time, read from sweep.json and each point's run fold
 ``--max-slope`` bounds the plies' wall slope (default 40°, the generator's); ``--min-radius``
 keeps only parts whose tool is flat or a cylinder of at least that radius, drawing further seeds
 until ``--parts`` are found: issue 12's targets hold for radii ≥ 1200 mm and slopes ≤ 35°.
+``--max-across`` keeps only parts whose plies span at most that much across the mold axis
+(`across_mm`): the default cell's robots stand on tracks either side of the mold, and a wider
+mold is refused at plan (their arms would enter it; about 2 m fits).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ import numpy as np  # noqa: E402
 from factories.generator import corpus  # noqa: E402
 
 from pipeline.artifacts import SimulationArtifact, SweepArtifact  # noqa: E402
+from pipeline.geometry.rectangle import min_area_rectangle  # noqa: E402
 from pipeline.study.point import FAULT_FILE  # noqa: E402
 
 OPTIONS = {"compare": False, "video": False, "time_limit": 10}
@@ -98,13 +102,25 @@ def _quantiles(values) -> str:
     return f"median {q[0]:.2f}, p90 {q[1]:.2f}, max {q[2]:.2f}"
 
 
-def select(count: int, seed0: int, min_radius_mm: float, **fixed) -> list:
+def across_mm(part) -> float:
+    """How far the part's plies reach across the axis the cell lays the mold along (mm): a
+    cylinder's arc across its axis, a plane's shorter side of the plies' least rectangle (the
+    auto placement lays the longer along the tracks)."""
+    st = part.surface.st(np.concatenate([p.nodes_3d for p in part.plies]))
+    if part.surface.kind == "cylinder":
+        return float(np.ptp(st[:, 0]))
+    return float(min_area_rectangle(st).size[1])
+
+
+def select(count: int, seed0: int, min_radius_mm: float, max_across_mm: float = np.inf, **fixed) -> list:
     """``count`` parts of `corpus` (seeds from ``seed0``) whose tool is flat or curved at a radius of
-    at least ``min_radius_mm``; seeds whose tool is tighter are passed over."""
+    at least ``min_radius_mm`` and whose plies span at most ``max_across_mm`` (`across_mm`); other
+    seeds are passed over."""
     parts, start = [], seed0
     while len(parts) < count:
         batch = list(corpus(count, start, **fixed))
-        parts += [p for p in batch if p.surface.kind != "cylinder" or p.surface.radius >= min_radius_mm]
+        parts += [p for p in batch if (p.surface.kind != "cylinder" or p.surface.radius >= min_radius_mm)
+                  and across_mm(p) <= max_across_mm]
         start += count
     return parts[:count]
 
@@ -120,9 +136,11 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--resume", action="store_true", help="keep the points that are current (default: run all)")
     parser.add_argument("--max-slope", type=float, default=40.0, help="the plies' wall slope at most, degrees")
     parser.add_argument("--min-radius", type=float, default=0.0, help="a curved tool's radius at least, mm")
+    parser.add_argument("--max-across", type=float, default=np.inf, help="the plies' span across the mold axis at most, mm")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    parts = select(args.parts, args.seed0, args.min_radius, n_plies=tuple(args.plies), max_slope_deg=args.max_slope)
+    parts = select(args.parts, args.seed0, args.min_radius, args.max_across, n_plies=tuple(args.plies),
+                   max_slope_deg=args.max_slope)
     study = write_study(parts, args.out)
     extra = [*(["--workers", str(args.workers)] if args.workers else []),
              *(["--address", args.address] if args.address else []), *([] if args.resume else ["--force"])]

@@ -32,7 +32,7 @@ import numpy as np
 
 from pipeline.artifacts import MoldInfo, PliesArtifact, Pose
 from pipeline.cell.model import MoldSpec
-from pipeline.geometry.pose import pose, rpy_matrix
+from pipeline.geometry.pose import apply, pose, rpy_matrix
 from pipeline.geometry.rectangle import min_area_rectangle
 from pipeline.geometry.surface import Surface
 
@@ -173,7 +173,11 @@ def place_mold(plies: PliesArtifact, spec: MoldSpec) -> Mold:
         X_CP = pose(np.asarray(spec.center, dtype=float) - middle, R_CP)
     else:
         X_CP = pose(spec.placement.position, rpy_matrix(spec.placement.rpy_deg))
+    surface_C = surface_P.transformed(X_CP)
+    if surface_C.kind == "plane":  # the mold's edges along the cell's axes: no wider across the tracks than the plies
+        surface_C = Surface.plane(surface_C.origin, surface_C.normal, first_hint=np.array([1.0, 0.0, 0.0]))
+        st = surface_C.st(apply(X_CP, nodes_P))
     margin = spec.margin_mm
     s_range = (float(st[:, 0].min() - margin), float(st[:, 0].max() + margin))
     t_range = (float(st[:, 1].min() - margin), float(st[:, 1].max() + margin))
-    return Mold(surface_P.transformed(X_CP), X_CP, s_range, t_range, spec.thickness_mm)
+    return Mold(surface_C, X_CP, s_range, t_range, spec.thickness_mm)

@@ -37,7 +37,7 @@ from pipeline.cell.motion import ActionMotions, MotionError, grip_pose, hang_m, 
 from pipeline.cell.robot import RobotKinematics
 from pipeline.geometry.pose import apply
 from pipeline.physics.bullet import pybullet
-from pipeline.physics.scene import Scene
+from pipeline.physics.scene import PENETRATION_M, Scene, mold_solid_m
 from pipeline.planning.conflicts import PIECES, Clash, Conflicts, WaitClash, WaitPair
 from pipeline.planning.model import Instance, JobOption
 
@@ -45,6 +45,9 @@ SAMPLE_DT_S = 0.05
 """Seconds between the samples of a motion."""
 FAR = 1.0e6
 """An AABB coordinate no body reaches (a ply box that is not held)."""
+BISECTIONS = 4
+"""Between two samples that do not rule out a robot's contact with the mold or the table, the
+motion is bisected this often (to 1/16 of `SAMPLE_DT_S`; `ConflictTimer.obstacle_fault`)."""
 
 
 @dataclass
@@ -83,10 +86,10 @@ def _quat(R: np.ndarray) -> list[float]:
 
 
 class ClearanceWorld:
-    """The cell's robots in a PyBullet DIRECT world, and the held plies' boxes."""
+    """The cell's robots, its table and (given) its mold in a PyBullet DIRECT world, and the held plies' boxes."""
 
-    def __init__(self, cell: Cell):
-        self.scene = Scene(cell, None)
+    def __init__(self, cell: Cell, mold: Optional[Mold] = None):
+        self.scene = Scene(cell, None if mold is None else mold_solid_m(mold))
         self.client = self.scene.client
         self.boxes: dict[int, np.ndarray] = {}  # box body -> X_TB (4, 4), m: the box in its robot's TCP frame
         self._posed: dict[tuple[str, ...], tuple[int, int]] = {}  # robots -> (track id, configuration key) set now
@@ -162,6 +165,37 @@ class ClearanceWorld:
                         best, pair = point[8], (robots[x], robots[y])
         return best, pair
 
+    def obstacle_distances(self, track: Track, i: int, cap_m: np.ndarray,
+                           q: Optional[dict[str, np.ndarray]] = None) -> dict[int, tuple[float, str]]:
+        """Per link of sample ``i``'s robots (its index in the robots' links, as in ``track.aabb``)
+        that comes within its ``cap_m`` (per link, m) of the mold or the table: the least distance
+        (m; negative when they interpenetrate) and which obstacle; with ``q``, of the robots at
+        those configurations instead. The gripper tooling, which presses the ply onto both by
+        design, is left out (as the simulation's `Scene.collisions` counts contacts)."""
+        if q is None:
+            self.pose(track, i)
+        else:
+            for other in [k for k in self._posed if set(k) & set(track.robots)]:
+                del self._posed[other]
+            for r in track.robots:
+                self.scene.set_q(r, q[r])
+        scene, out, first = self.scene, {}, 0
+        for r in track.robots:
+            robot = scene.robots[r]
+            index = {link: first + k for k, link in enumerate(robot.link_names)}
+            first += len(robot.link_names)
+            for obstacle in (scene.mold, scene.table):
+                if obstacle is None:
+                    continue
+                far = float(cap_m[first - len(index):first].max())
+                for point in pybullet.getClosestPoints(robot.body, obstacle, far, physicsClientId=self.client):
+                    k = index[point[3]]
+                    if point[3] in robot.gripper_links or point[8] > cap_m[k]:
+                        continue
+                    if k not in out or point[8] < out[k][0]:
+                        out[k] = (point[8], scene.names[obstacle])
+        return out
+
     def near(self, a: Track, i: int, b: Track, j: int, distance_m: float) -> bool:
         """Whether any body of sample ``i`` of ``a`` is within ``distance_m`` of one of sample ``j`` of ``b``."""
         self.pose(a, i)
@@ -214,7 +248,8 @@ class ConflictTimer:
         self.moves = ActionMotions(cell, kin, obstacle_top_m(cell, mold), mold)
         self.plies = {p.name: p for p in plies.plies}
         self.materials = {p.name: plies.material(p.material) for p in plies.plies}
-        self.world = ClearanceWorld(cell)
+        self.world = ClearanceWorld(cell, mold)
+        self._obstacle_boxes = self._obstacle_aabbs()
         self.queries = 0
         self._cache: dict[tuple, bool] = {}
 
@@ -304,6 +339,94 @@ class ConflictTimer:
                 return (f"{pair[0]} and {pair[1]} come within {max(d[i], 0) * 1000:.0f} mm of each other (clearance"
                         f" {self.clearance_m * 1000:g} mm) {track.times_s[i]:.1f} s into its {piece}")
         return None
+
+    def _obstacle_aabbs(self) -> np.ndarray:
+        """(k, 2, 3) the AABBs of the mold and the table, m."""
+        scene = self.world.scene
+        bodies = [b for b in (scene.mold, scene.table) if b is not None]
+        return np.array([pybullet.getAABB(b, -1, physicsClientId=self.world.client) for b in bodies])
+
+    def obstacle_fault(self, tracks: dict[str, Track]) -> Optional[str]:
+        """Where an option's robots hit the mold, the table or the floor (None when they never do):
+        a link other than the gripper tooling in contact with the mold or the table at a sample, or
+        able to reach it between two samples (its distances to it at the two add up to less than
+        how far it moves from one to the other: the obstacles stand still), or a link's box below
+        the floor (the rail and carriage stand on it). The simulation's verdict fails such a run
+        with ``collision``."""
+        scene = self.world.scene
+        for piece in ("pick", "carry"):
+            track = tracks[piece]
+            links = [(r, link) for r in track.robots for link in scene.robots[r].link_names]
+            checked = np.array([link not in scene.robots[r].gripper_links for r, link in links])
+            boxes = track.aabb[:, :len(links)]
+            step = np.abs(np.diff(boxes, axis=0)).max(axis=(2, 3))  # (n - 1, L): each link's move, m
+            reach = np.zeros((len(boxes), len(links)))
+            if len(step):
+                reach[:-1], reach[1:] = step, np.maximum(reach[1:], step)
+            reach += 1e-4
+            distance = reach.copy()  # a lower bound where no query was needed
+            obstacle = np.full(distance.shape, None, object)  # which obstacle a queried link is nearest
+            lo, hi = self._obstacle_boxes[:, 0], self._obstacle_boxes[:, 1]
+            for i in range(len(boxes)):
+                if i and track.key[i] == track.key[i - 1]:  # held still: as the sample before
+                    distance[i], obstacle[i] = np.minimum(distance[i], distance[i - 1]), obstacle[i - 1]
+                    continue
+                m = reach[i][:, None, None]
+                near = ~((boxes[i][:, None, 0] > hi[None] + m) | (lo[None] > boxes[i][:, None, 1] + m)).any(axis=-1)
+                if not (near.any(axis=1) & checked).any():
+                    continue
+                self.queries += 1
+                for k, (d, name) in self.world.obstacle_distances(track, i, reach[i]).items():
+                    distance[i, k], obstacle[i, k] = d, name
+            grounded = np.array([link not in scene.robots[r].mount_links for r, link in links])
+            below = (boxes[:, :, 0, 2] < -PENETRATION_M) & grounded
+            hit = ((distance < 0.0) & checked) | below
+            for i in np.flatnonzero(((distance[:-1] + distance[1:] < step) & checked).any(axis=1)):
+                if not hit[:i + 1].any():
+                    found = self._between(track, int(i), distance, step, obstacle)
+                    if found is not None:
+                        hit[i, found[0]] = True
+                        distance[i, found[0]] = found[1]
+            if not hit.any():
+                continue
+            i = int(np.flatnonzero(hit.any(axis=1))[0])
+            k = int(np.flatnonzero(hit[i])[0])
+            r, link = links[k]
+            what = f"{r}'s {scene.robots[r].link_names[link]}"
+            when = f"{track.times_s[i]:.1f} s into its {piece}"
+            if below[i, k]:
+                return f"{what} goes below the floor {when}"
+            return f"{what} enters the {obstacle[i, k]} {when}"
+        return None
+
+    def _between(self, track: Track, i: int, distance: np.ndarray, step: np.ndarray,
+                 obstacle: np.ndarray, depth: int = BISECTIONS) -> Optional[tuple[int, float]]:
+        """The link (its index) that meets the mold or the table between samples ``i`` and ``i + 1``
+        whose distances (``distance``, (n, L)) do not rule it out, and its distance there (m, < 0;
+        the obstacle goes to ``obstacle[i, link]``), or None: the robots' joints interpolated at the middle, bisected ``depth`` times where the
+        halves still allow a contact."""
+        def split(qa, qb, da, db, moved, level) -> Optional[tuple[int, float]]:
+            qm = {r: 0.5 * (qa[r] + qb[r]) for r in track.robots}
+            self.queries += 1
+            dm, names = np.full_like(da, np.inf), {}
+            for k, (d, name) in self.world.obstacle_distances(track, i, 0.5 * moved + 1e-4, qm).items():
+                dm[k], names[k] = d, name
+            if (dm < 0.0).any():
+                k = int(np.argmin(dm))
+                obstacle[i, k] = names[k]
+                return k, float(dm[k])
+            if level == 0:
+                return None
+            for qx, qy, dx, dy in ((qa, qm, da, dm), (qm, qb, dm, db)):
+                if (dx + dy < 0.5 * moved).any():
+                    found = split(qx, qy, dx, dy, 0.5 * moved, level - 1)
+                    if found is not None:
+                        return found
+            return None
+
+        qa = {r: track.q[r][i] for r in track.robots}
+        qb = {r: track.q[r][i + 1] for r in track.robots}
+        return split(qa, qb, distance[i], distance[i + 1], step[i], depth)
 
     def home_track(self, robot: str) -> Track:
         q = {robot: self.moves.home[robot][None]}
@@ -410,7 +533,7 @@ class ConflictTimer:
                 except MotionError as error:
                     unsafe[(job.name, option.id)] = f"its motion cannot be made: {error}"
                     continue
-                fault = self.team_fault(tracks)
+                fault = self.team_fault(tracks) or self.obstacle_fault(tracks)
                 if fault is not None:
                     unsafe[(job.name, option.id)] = fault
                 else:

@@ -118,7 +118,8 @@ class PlyState:
         """Strain while held; sag and gripper loads during the transport, i.e. until the drop descent
         begins: from then the ply lies into the form below the grippers (no sag) and the grippers press
         it on (a push, no pull on the grip). Strain and loads as held for `HELD_S`; the ply tears away
-        when either is beyond its limit (the material's ``max_strain``, a grip's ``holding_force_N``)."""
+        when either is beyond its limit (the material's ``max_strain``, a grip's ``holding_force_N``),
+        off the grippers that pulled it apart (`tear_off`)."""
         if self.phase != "held":
             return
         cloth = self.cloth
@@ -138,6 +139,20 @@ class PlyState:
         self.max_load_N = max(self.max_load_N, load)
         if strain > self.material.max_strain or share > 1.0:
             self.broke_away = True
+            self.tear_off(t_s, loads)
+
+    def tear_off(self, t_s: float, loads: dict[str, float]) -> None:
+        """The torn fabric leaves the grippers that pulled it apart: every gripper whose load is
+        beyond its holding force lets go of it, or, where the stretch tore it, every gripper but
+        the least loaded (a single gripper's ply stays on it, a team's hangs from one bar). The
+        robots then carry on with what they still hold; a ply nobody holds settles where it falls."""
+        holding = {r: self.grips[r][1].holding_force_N for r in self.held_by}
+        over = {r for r in self.held_by if loads.get(r, 0.0) > holding[r]}
+        if not over and len(self.held_by) > 1:
+            keep = min(sorted(self.held_by), key=lambda r: loads.get(r, 0.0) / holding[r])
+            over = self.held_by - {keep}
+        for robot in sorted(over):
+            self.release(robot, t_s)
 
     def settled(self, t_s: float) -> bool:
         """A settling ply is done at ``t_s``: `SETTLE_MAX_S` after its release, or from

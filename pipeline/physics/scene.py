@@ -25,6 +25,8 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from pipeline.cell.model import Cell
+from pipeline.cell.mold import Mold
+from pipeline.cell.motion import MOLD_MESH_EDGE_MM
 
 PENETRATION_M = 0.002
 """Contacts deeper than this count as collisions (PyBullet reports contacts within a small margin too)."""
@@ -37,6 +39,13 @@ MOLD_RGBA = (0.62, 0.66, 0.70, 1.0)
 
 
 # --------------------------------------------------------------------------- the world
+
+
+def mold_solid_m(mold: Mold) -> tuple[np.ndarray, np.ndarray]:
+    """The mold's closed mesh (vertices (n, 3) m, faces (m, 3)) from `Mold.solid_mesh`: the
+    solid `Scene` builds, as the simulation and the conflict measurement see it."""
+    vertices, faces = mold.solid_mesh(max_edge_mm=MOLD_MESH_EDGE_MM)
+    return vertices / 1000.0, faces
 
 
 @dataclass

@@ -8,8 +8,8 @@ grippers' forward kinematics and stepped against the table and the `LaidStack` o
 `Process.freeze_if_settled` (a settled ply frozen into the stack) and `Process.sample_collisions`
 (robots set kinematically in the PyBullet `Scene`: their contacts with each other, the mold, the
 table and the floor, a robot link near a held ply's cloth, and the clearance between the robots);
-frames go to `pipeline.physics.video.Recorder`. Also owns the mold's solid as the physics sees
-it (`mold_solid_m`; its fabric collider is `pipeline.physics.colliders.mold_collider`). Hands on
+frames go to `pipeline.physics.video.Recorder`. The mold's solid is `pipeline.physics.scene.mold_solid_m`,
+its fabric collider `pipeline.physics.colliders.mold_collider`. Hands on
 a `SimulationResult` (outcomes in mm like the artifacts, the robots' smallest distance and its time series, and the `Choreography` played with
 the robots' joint names, from which `pipeline.physics.program` samples the robot program). A cloth
 that blows up raises
@@ -41,13 +41,13 @@ from pipeline.artifacts import (
 )
 from pipeline.cell.model import Cell
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import MOLD_MESH_EDGE_MM, obstacle_top_m
+from pipeline.cell.motion import obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible, InternalFault
 from pipeline.physics.choreography import ActionError, Choreographer, Choreography, selected_actions
 from pipeline.physics.colliders import LaidStack, PlaneBox, mold_collider
 from pipeline.physics.plies import SETTLE_MAX_S, PlyState, make_ply_state
-from pipeline.physics.scene import Scene
+from pipeline.physics.scene import Scene, mold_solid_m
 from pipeline.physics.video import Recorder
 from pipeline.progress import ProgressFn, no_progress
 
@@ -70,15 +70,6 @@ class SimulationDiverged(Infeasible):
     def __init__(self, ply: str, time_s: float):
         self.time_s = time_s
         super().__init__(f"simulation diverged at t = {time_s:.2f} s", ply=ply)
-
-
-# --------------------------------------------------------------------------- the mold, for the physics
-
-
-def mold_solid_m(mold: Mold) -> tuple[np.ndarray, np.ndarray]:
-    """The mold's closed mesh (vertices (n, 3) m, faces (m, 3)) from `Mold.solid_mesh`."""
-    vertices, faces = mold.solid_mesh(max_edge_mm=MOLD_MESH_EDGE_MM)
-    return vertices / 1000.0, faces
 
 
 # --------------------------------------------------------------------------- the process

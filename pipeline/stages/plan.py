@@ -281,7 +281,8 @@ def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
 def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: Path) -> Instance:
     """``instance`` under the conflicts of ``found``, without its unsafe options and without the
     layouts a safe one of the same robots precedes (`spare_layouts`). A ply whose every
-    option is unsafe (a team whose own robots meet, a robot passing a parked one) is infeasible:
+    option is unsafe (a team whose own robots meet, a robot passing a parked one, a robot's arm in
+    the mold or the table) is infeasible:
     a plan that crashes the cell is no plan; every such ply is named with its reason."""
     unsafe = {(u.ply, u.option): u.reason for u in found.unsafe}
     stuck = {job.name: f"option {job.options[-1].id}: {unsafe[(job.name, job.options[-1].id)]}"
@@ -289,7 +290,8 @@ def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: P
     if stuck:
         listed = "; ".join(f"{name!r}: {why}" for name, why in stuck.items())
         raise Infeasible(f"{len(stuck)} of {len(instance.jobs)} plies have no option that keeps the robots"
-                         f" {found.clearance_mm:g} mm apart: {listed}", file=str(assignment_file), plies=stuck)
+                         f" {found.clearance_mm:g} mm apart and out of the mold, the table and the floor: {listed}",
+                         file=str(assignment_file), plies=stuck)
     clashes = tuple(Clash(**{**r.model_dump(), "forbidden": tuple(map(tuple, r.forbidden))})
                     for r in found.clashes + found.found_in_simulation)
     conflicts = Conflicts(

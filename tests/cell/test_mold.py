@@ -134,3 +134,21 @@ def test_the_solid_reaches_the_thickness_behind_the_surface():
     heights = mold.surface_C.heights(vertices)
     top, bottom = heights[: len(heights) // 2], heights[len(heights) // 2:]
     assert np.allclose(top, 0.0, atol=1e-9) and np.allclose(bottom, -SPEC.thickness_mm, atol=1e-9)
+
+
+def test_a_plane_mold_runs_along_the_tracks_however_its_plies_lie_in_the_part():
+    """Plies along a diagonal of the part's plane: the auto placement turns them along cell x, and
+    the mold's box (plies + margin) is then as narrow across the tracks as the plies are, not the
+    part frame's axis-aligned box turned with them."""
+    from shapely.affinity import rotate
+
+    strip = rotate(rectangle(400, 2400, centre=(0.0, 0.0)), 40.0, origin=(0, 0))
+    plies = make_plies([strip], tool="plane")
+    mold = place_mold(plies, SPEC)
+    assert np.allclose(mold.surface_C.first, [1.0, 0.0, 0.0], atol=1e-9)
+    vertices, _ = mold.solid_mesh()
+    across = np.ptp(vertices[:, 1])
+    assert across == pytest.approx(400 + 2 * 300, abs=1.0)
+    st = mold.surface_C.st(cell_nodes(plies, mold))
+    assert (st[:, 0] >= mold.s_range[0]).all() and (st[:, 0] <= mold.s_range[1]).all()
+    assert (st[:, 1] >= mold.t_range[0]).all() and (st[:, 1] <= mold.t_range[1]).all()

@@ -92,3 +92,21 @@ def test_a_plan_in_seconds_is_measured_at_every_offset_coarse_to_fine(same_spot)
         for lo, hi in step_forbidden.get("carrycarry", []):
             for k in range(int(lo) + 1, int(hi)):
                 assert any(a - 1e-9 <= 10.0 * k <= b + 1e-9 for a, b in c.forbidden), k
+
+
+def test_a_robot_that_drives_into_the_mold_is_unsafe(same_spot):
+    """The same strips on a mold 3.1 m wide (its margin 1.5 m): the robots' arms, whose turrets
+    swing to 1.33 m from the cell's centre line, run into it on the way to the form; on the mold
+    the plies need (margin 300 mm) the same motions keep clear of it."""
+    _, clear = same_spot
+    assert not clear.unsafe
+    cell, plies, assignment, _ = _two_strips_on_one_line()
+    wide = place_mold(plies, cell.spec.mold.model_copy(update={"margin_mm": 1500.0}))
+    instance = Instance(("rob1", "rob2"), (Job("S1", (JobOption("S1-a", ("rob1",), 1, 2, 1),)),
+                                           Job("S2", (JobOption("S2-a", ("rob2",), 1, 2, 1),))))
+    report = measure_conflicts(instance, assignment, plies, cell, wide, unit_s=cell.spec.step_seconds,
+                               period_s=cell.spec.step_seconds, clearance_mm=cell.spec.clearance_mm)
+    assert set(report.unsafe) == {("S1", "S1-a"), ("S2", "S2-a")}
+    for (ply, _), why in report.unsafe.items():
+        robot = "rob1" if ply == "S1" else "rob2"
+        assert why.startswith(f"{robot}'s link_") and "enters the mold" in why and "into its carry" in why, why

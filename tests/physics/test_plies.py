@@ -1,5 +1,6 @@
 """A held ply's figures: strain and gripper loads count as held for `HELD_S`, so one frame's snap
-of the particle model is no tear-away, and a pull that lasts is."""
+of the particle model is no tear-away, and a pull that lasts is; a torn ply leaves the grippers
+that tore it."""
 
 from types import SimpleNamespace
 
@@ -61,3 +62,41 @@ def test_a_pull_held_past_its_limit_tears_the_ply_away(strain, load):
     play(state, cloth, int(np.ceil(HELD_S / FRAME_S)) + 1, strain=strain, load=load, t0=t)
     assert state.broke_away
     assert state.max_strain == pytest.approx(strain) and state.max_load_N == pytest.approx(load)
+
+
+class TeamTrace(Trace):
+    """A team's cloth: loads per robot, and which robots let go of it."""
+
+    def __init__(self):
+        super().__init__()
+        self.loads, self.released = {"rob1": 10.0, "rob2": 10.0}, []
+        self.x = np.zeros((1, 3))
+
+    def release(self, robot):
+        self.released.append(robot)
+
+
+def held_by_team(cloth) -> PlyState:
+    state = held_ply(cloth)
+    state.grips = {r: (None, SimpleNamespace(holding_force_N=100.0)) for r in ("rob1", "rob2")}
+    state.held_by = {"rob1", "rob2"}
+    return state
+
+
+@pytest.mark.parametrize("strain, loads, kept", [
+    (0.04, {"rob1": 30.0, "rob2": 20.0}, {"rob2"}),   # stretched: it stays on the less loaded bar
+    (0.005, {"rob1": 40.0, "rob2": 150.0}, {"rob1"}),  # one bar overloaded: the ply leaves that one
+    (0.005, {"rob1": 120.0, "rob2": 150.0}, set()),    # both: it falls
+])
+def test_a_torn_ply_leaves_the_grippers_that_tore_it(strain, loads, kept):
+    cloth = TeamTrace()
+    state = held_by_team(cloth)
+    t = 0.0
+    for k in range(int(np.ceil(HELD_S / FRAME_S)) + 2):
+        cloth.strain, cloth.loads = strain, dict(loads)
+        state.measure(t + k * FRAME_S)
+        if state.broke_away:
+            break
+    assert state.broke_away
+    assert state.held_by == kept and sorted(cloth.released) == sorted({"rob1", "rob2"} - kept)
+    assert state.phase == ("held" if kept else "settling")
