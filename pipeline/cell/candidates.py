@@ -86,6 +86,7 @@ def place_on_material(
     gripper: GripperSpec,
     extent_along: float,
     across_offsets: np.ndarray,
+    need: Optional[float] = None,
 ) -> tuple[np.ndarray, float]:
     """Best gripper centre (2,) near ``nominal`` (2,) and its coverage (see the module docstring).
 
@@ -93,7 +94,10 @@ def place_on_material(
     times ``across_offsets`` (k,). Held = footprint ∩ ply; coverage = held / the footprint's part
     between the first and the last point along it where it meets the ply (segments beyond those
     are off). The candidate holding the most material (to 1 %) wins; among those, the one
-    nearest ``nominal``.
+    nearest ``nominal``. With ``need`` (a coverage), only the candidates that reach it at the
+    first of ``across_offsets`` where any does are in the running (a team's bar stays at its rim
+    unless it must move in: farther in, it holds more of a tapering ply but leaves a longer flap
+    beyond it, which folds when laid).
     """
     across = np.array([-along[1], along[0]])
     M = np.vstack([along, across])  # flat → (a, c): along, across the gripper
@@ -108,6 +112,13 @@ def place_on_material(
     bounds = shapely.bounds(on_ply)  # NaN when the footprint misses the ply
     active = 2 * hw * np.nan_to_num(bounds[:, 2] - bounds[:, 0])
     coverage = np.where(active > 0, held / np.maximum(active, 1e-12), 0.0)
+    if need is not None:
+        enough = coverage >= need - COVERAGE_TOLERANCE
+        for offset in across_offsets:
+            kept = enough & np.isclose(dc, offset)
+            if kept.any():
+                held = np.where(kept, held, -1.0)  # the others never win
+                break
     step = 0.01 * max(float(held.max()), 1e-12)
     order = np.lexsort((np.abs(da), np.abs(dc), -np.round(held / step)))
     best = order[0]
@@ -267,7 +278,7 @@ def team_candidate(
             along, nominal = direction, form.rect_center + sign * (0.5 * span - edge) * sideways
         for reach in (inset, 0.35 - inset):
             inward = np.linspace(0.0, -sign * reach * span, 3 if reach == inset else 8)
-            centre, coverage = place_on_material(form, nominal, along, g, length, inward)
+            centre, coverage = place_on_material(form, nominal, along, g, length, inward, cell.spec.assign.min_coverage)
             fault = coverage_fault(g, coverage, cell)
             if fault is None:
                 break

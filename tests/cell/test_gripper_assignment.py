@@ -366,3 +366,23 @@ def test_the_longest_unheld_flap_is_measured(sample, cell):
     assert all(f <= 2 * c for f in flaps["P1"] + flaps["P2"])
     # the big L (1300 × 1500, notch 550 × 600): its leg hangs far beyond what two rim bars hold
     assert min(flaps["P4"]) > 2 * c
+
+
+def test_a_team_across_a_tapering_strip_holds_it_at_its_ends(cell, kins):
+    """A strip 2000 mm long, 380 mm wide at one end and 260 mm at the other, its bars across it at
+    the ends (the layout of rims across the axis): each bar stays at its end, where its footprint
+    is on material, rather than moving in to where the strip is wider: a bar 300 mm in leaves a
+    300 mm flap beyond it, which folds when laid."""
+    from pipeline.cell.candidates import team_candidate
+    from pipeline.cell.form import PlyForm
+    from pipeline.cell.mold import place_mold
+
+    strip = Polygon([(-190, 0), (190, 0), (130, 2000), (-130, 2000)])
+    plies = make_plies([strip], tool="plane")
+    form = PlyForm(plies.plies[0], place_mold(plies, cell.spec.mold))
+    g = cell.gripper("SV-2400")
+    team = team_candidate(form, ("rob1", "rob2"), (g, g), cell, form.mold_axis_2d(), kins, across=True)
+    ends = default_motion(0).forward(np.array([[0.0, 0.0], [0.0, 2000.0]]))
+    flaps = sorted(float(np.min(np.linalg.norm(ends - np.asarray(c), axis=1))) for c in team.centres)
+    inset = cell.spec.assign.rim_inset * 2000
+    assert flaps == pytest.approx([inset, inset], abs=30.0)
