@@ -94,10 +94,11 @@ def place_on_material(
     times ``across_offsets`` (k,). Held = footprint ∩ ply; coverage = held / the footprint's part
     between the first and the last point along it where it meets the ply (segments beyond those
     are off). The candidate holding the most material (to 1 %) wins; among those, the one
-    nearest ``nominal``. With ``need`` (a coverage), only the candidates that reach it at the
-    first of ``across_offsets`` where any does are in the running (a team's bar stays at its rim
-    unless it must move in: farther in, it holds more of a tapering ply but leaves a longer flap
-    beyond it, which folds when laid).
+    nearest ``nominal``. With ``need`` (a coverage), the winner at the first of ``across_offsets``
+    whose winner reaches it and holds at least half the material of the overall winner is taken,
+    if any is (a team's bar stays at its rim unless it must move in: farther in, it holds more of
+    a tapering ply but leaves a longer flap beyond it, which folds when laid; the half keeps a bar
+    from being taken where it holds only a sliver of the ply, its footprint on the ply short).
     """
     across = np.array([-along[1], along[0]])
     M = np.vstack([along, across])  # flat → (a, c): along, across the gripper
@@ -112,16 +113,15 @@ def place_on_material(
     bounds = shapely.bounds(on_ply)  # NaN when the footprint misses the ply
     active = 2 * hw * np.nan_to_num(bounds[:, 2] - bounds[:, 0])
     coverage = np.where(active > 0, held / np.maximum(active, 1e-12), 0.0)
-    if need is not None:
-        enough = coverage >= need - COVERAGE_TOLERANCE
-        for offset in across_offsets:
-            kept = enough & np.isclose(dc, offset)
-            if kept.any():
-                held = np.where(kept, held, -1.0)  # the others never win
-                break
     step = 0.01 * max(float(held.max()), 1e-12)
     order = np.lexsort((np.abs(da), np.abs(dc), -np.round(held / step)))
     best = order[0]
+    if need is not None:  # the first offset whose best candidate has the coverage and half the material, if any
+        for offset in across_offsets:
+            first = next(int(k) for k in order if np.isclose(dc[k], offset))
+            if coverage[first] >= need - COVERAGE_TOLERANCE and held[first] >= 0.5 * held[best]:
+                best = first
+                break
     centre = nominal + da[best] * along + dc[best] * across
     return centre, float(coverage[best])
 

@@ -33,7 +33,6 @@ def min_area_rectangle(points: np.ndarray) -> Rectangle:
     extent_u = u.max(axis=1) - u.min(axis=1)
     extent_v = v.max(axis=1) - v.min(axis=1)
     best = int(np.argmin(extent_u * extent_v))
-    theta = angles[best]
     mid_u = 0.5 * (u[best].max() + u[best].min())
     mid_v = 0.5 * (v[best].max() + v[best].min())
     center = np.array([mid_u * c[best] - mid_v * s[best], mid_u * s[best] + mid_v * c[best]])

@@ -11,6 +11,11 @@ it can hang below its grippers: `pipeline.cell.motion.hang_m`). Two samples conf
 samples' links move to their neighbouring samples (so the gaps between samples cannot hide a
 pass-through).
 
+Obstacles: the same world holds the table and the mold (`pipeline.physics.scene.mold_solid_m`), and
+an option whose robot puts a link other than its gripper tooling into either (at a sample, or
+between two samples whose distances do not rule it out: there the joints are bisected), or below
+the floor, is unsafe (`ConflictTimer.obstacle_fault`), as a team whose robots meet is.
+
 Cost: link AABBs (PyBullet's ``getAABB``) rule out far pairs first — per piece (swept over all its
 samples) and per sample pair — so that the exact query runs only where the boxes meet, once per pair
 of distinct configurations (a robot held still is one configuration however long it holds).
@@ -403,8 +408,8 @@ class ConflictTimer:
                  obstacle: np.ndarray, depth: int = BISECTIONS) -> Optional[tuple[int, float]]:
         """The link (its index) that meets the mold or the table between samples ``i`` and ``i + 1``
         whose distances (``distance``, (n, L)) do not rule it out, and its distance there (m, < 0;
-        the obstacle goes to ``obstacle[i, link]``), or None: the robots' joints interpolated at the middle, bisected ``depth`` times where the
-        halves still allow a contact."""
+        the obstacle goes to ``obstacle[i, link]``), or None: the robots' joints interpolated at
+        the middle, bisected ``depth`` times where the halves still allow a contact."""
         def split(qa, qb, da, db, moved, level) -> Optional[tuple[int, float]]:
             qm = {r: 0.5 * (qa[r] + qb[r]) for r in track.robots}
             self.queries += 1
