@@ -114,8 +114,7 @@ class ClearanceWorld:
         posed = (id(track), int(track.key[i]))
         if self._posed.get(track.robots) == posed:  # already so (a robot held still, a team's own sample)
             return
-        for other in [k for k in self._posed if set(k) & set(track.robots)]:
-            del self._posed[other]
+        self._forget(track.robots)
         self._posed[track.robots] = posed
         for r in track.robots:
             self.scene.set_q(r, track.q[r][i])
@@ -127,6 +126,11 @@ class ClearanceWorld:
             else:
                 pybullet.resetBasePositionAndOrientation(track.box, [0, 0, -FAR], [0, 0, 0, 1],
                                                          physicsClientId=self.client)
+
+    def _forget(self, robots: tuple[str, ...]) -> None:
+        """Drop what `pose` remembers of any track that moves one of ``robots``."""
+        for other in [k for k in self._posed if set(k) & set(robots)]:
+            del self._posed[other]
 
     def bodies(self, track: Track, i: int) -> list[int]:
         out = [self.scene.robots[r].body for r in track.robots]
@@ -180,8 +184,7 @@ class ClearanceWorld:
         if q is None:
             self.pose(track, i)
         else:
-            for other in [k for k in self._posed if set(k) & set(track.robots)]:
-                del self._posed[other]
+            self._forget(track.robots)
             for r in track.robots:
                 self.scene.set_q(r, q[r])
         scene, out, first = self.scene, {}, 0
@@ -365,20 +368,15 @@ class ConflictTimer:
             checked = np.array([link not in scene.robots[r].gripper_links for r, link in links])
             boxes = track.aabb[:, :len(links)]
             step = np.abs(np.diff(boxes, axis=0)).max(axis=(2, 3))  # (n - 1, L): each link's move, m
-            reach = np.zeros((len(boxes), len(links)))
-            if len(step):
-                reach[:-1], reach[1:] = step, np.maximum(reach[1:], step)
-            reach += 1e-4
+            reach = _to_neighbours(step, len(boxes)) + 1e-4
             distance = reach.copy()  # a lower bound where no query was needed
             obstacle = np.full(distance.shape, None, object)  # which obstacle a queried link is nearest
-            lo, hi = self._obstacle_boxes[:, 0], self._obstacle_boxes[:, 1]
+            obstacles = np.broadcast_to(self._obstacle_boxes, (len(links), *self._obstacle_boxes.shape))
             for i in range(len(boxes)):
                 if i and track.key[i] == track.key[i - 1]:  # held still: as the sample before
                     distance[i], obstacle[i] = np.minimum(distance[i], distance[i - 1]), obstacle[i - 1]
                     continue
-                m = reach[i][:, None, None]
-                near = ~((boxes[i][:, None, 0] > hi[None] + m) | (lo[None] > boxes[i][:, None, 1] + m)).any(axis=-1)
-                if not (near.any(axis=1) & checked).any():
+                if not (_boxes_meet(boxes[i][:, None], obstacles, reach[i]) & checked).any():  # per link
                     continue
                 self.queries += 1
                 for k, (d, name) in self.world.obstacle_distances(track, i, reach[i]).items():
@@ -592,8 +590,8 @@ class ConflictTimer:
 
 
 def _to_neighbours(steps: np.ndarray, count: int) -> np.ndarray:
-    """(count,) the larger of each sample's two steps (``steps``, (count − 1,)) to its neighbours."""
-    out = np.zeros(count)
+    """(count, …) the larger of each sample's two steps (``steps``, (count − 1, …)) to its neighbours."""
+    out = np.zeros((count, *np.shape(steps)[1:]))
     if count > 1:
         out[:-1] = steps
         out[1:] = np.maximum(out[1:], steps)

@@ -8,8 +8,8 @@ grippers' forward kinematics and stepped against the table and the `LaidStack` o
 `Process.freeze_if_settled` (a settled ply frozen into the stack) and `Process.sample_collisions`
 (robots set kinematically in the PyBullet `Scene`: their contacts with each other, the mold, the
 table and the floor, a robot link near a held ply's cloth, and the clearance between the robots);
-frames go to `pipeline.physics.video.Recorder`. The mold's solid is `pipeline.physics.scene.mold_solid_m`,
-its fabric collider `pipeline.physics.colliders.mold_collider`. Hands on
+frames go to `pipeline.physics.video.Recorder`. The mold's solid is
+`pipeline.physics.scene.mold_solid_m`, its fabric collider `pipeline.physics.colliders.mold_collider`. Hands on
 a `SimulationResult` (outcomes in mm like the artifacts, the robots' smallest distance and its time series, and the `Choreography` played with
 the robots' joint names, from which `pipeline.physics.program` samples the robot program). A cloth
 that blows up raises
