@@ -12,14 +12,17 @@ its mechanics, without robots:
    `pipeline.cell.motion.hang_m`, plus `LIFT_CLEARANCE_M`, as the carry height of the robots),
    a team closing to its carry spacing on the way; hang `HANG_S`
    (sag, strain and each bar's load measured, as the simulation measures them in transport);
-3. the hanging ply moved rigidly (the fit of the pinned particles onto their places in the form)
-   to `APPROACH_M` plus its sag above its place, along the form's mean normal under the bars (so
-   nothing of it is in the form yet), and left to swing in `SWING_S`;
+3. the hanging ply moved rigidly (the best fit of the pinned particles onto where the bars carry
+   them) to `APPROACH_M` plus its sag above its place, along the form's mean normal under the
+   bars (so nothing of it is in the form yet), and left to swing in `SWING_S`; each bar holds its
+   pins straight, as on the table, turned with its TCP from the pick rotation to the drop
+   rotation, as the robots carry it (two straight bars on different slopes of a curved form,
+   oblique to its axis, pitch against each other and pull the fabric between them apart);
 4. lowered at `LOWER_M_S` to `APPROACH_M` above where the drop begins (the carry coming down to
    the drop approach pose), then in `DESCENT_S` one bar straight onto its place (a deformable bar
-   bending onto the form) and so a team, or, in a cell with ``laydown`` on, a team down to where
-   its ply first touches the form and in `LAYDOWN_S` each bar outward along it to its place (its
-   lay-down, `pipeline.cell.laydown`, as the robots do);
+   bending onto the form on the way, as in the simulation) and so a team, or, in a cell with
+   ``laydown`` on, a team down to where its ply first touches the form and in `LAYDOWN_S` each
+   bar outward along it to its place (its lay-down, `pipeline.cell.laydown`, as the robots do);
    pressed, released; the ply settles `SETTLE_S` on the mold's surface (no plies below) with its
    friction and tack;
 5. the predicted placement error (the particles against their places), folds (triangles turned
@@ -81,8 +84,11 @@ class HeldBar:
     the flat frame, named as an assignment's `Grip` names them; ``length_mm`` along it,
     ``width_mm`` across), where its centre lands in the cell (``drop_C_mm``, the drop TCP's
     position) and whether it bends onto the form (a snake bar) or lays its footprint down as a
-    rigid body; ``drop_axis_C``: its direction there (the drop TCP's x; None: a team's lay-down
-    runs straight from grip to grip)."""
+    rigid body; ``pick_R_C`` and ``drop_R_C``: the pick and drop TCPs' rotations (3 rows of 3; x
+    along the bar, z into the material): the bar carries its pins, straight, from the one to the
+    other until its drop descent bends them onto the form, as the robots carry them (None: the
+    pins come to their places on the form already bent, and a team's lay-down runs straight from
+    grip to grip)."""
 
     grip_point_2d: tuple[float, float]
     grip_axis_2d: tuple[float, float]
@@ -90,7 +96,13 @@ class HeldBar:
     width_mm: float
     drop_C_mm: tuple[float, float, float]
     deformable: bool = True
-    drop_axis_C: Optional[tuple[float, float, float]] = None
+    pick_R_C: Optional[tuple[tuple[float, float, float], ...]] = None
+    drop_R_C: Optional[tuple[tuple[float, float, float], ...]] = None
+
+    @property
+    def drop_axis_C(self) -> Optional[np.ndarray]:
+        """The bar's direction at the drop (the drop TCP's x), or None."""
+        return None if self.drop_R_C is None else np.asarray(self.drop_R_C, float)[:, 0]
 
 
 def _fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,6 +135,20 @@ def _sustained(values: list[float]) -> float:
     if len(v) < 2:
         return float(v.max(initial=0.0))
     return float(np.minimum(v[:-1], v[1:]).max())
+
+
+def _carried(bar: HeldBar, flat: np.ndarray, R_CF: np.ndarray, p_CF: np.ndarray,
+             thickness_m: float) -> Optional[np.ndarray]:
+    """The pins (k, 3) m of ``bar`` as its TCP carries them to the drop: the pins ``flat`` (k, 3) on
+    the table (the flat pattern laid at ``R_CF``, ``p_CF``: its frame at the fabric's mid-thickness),
+    held rigidly in the pick TCP's frame (`HeldBar.pick_R_C`, on the fabric's top face over the
+    grip point), moved with the TCP to the drop pose (`HeldBar.drop_R_C` at ``drop_C_mm``); None
+    without the rotations."""
+    if bar.pick_R_C is None or bar.drop_R_C is None:
+        return None
+    p_CT_pick = R_CF @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF + np.array([0.0, 0.0, 0.5 * thickness_m])
+    p_T = (flat - p_CT_pick) @ np.asarray(bar.pick_R_C, float)
+    return np.asarray(bar.drop_C_mm, float) / 1000.0 + p_T @ np.asarray(bar.drop_R_C, float).T
 
 
 def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarray, mold: Mold,
@@ -200,9 +226,15 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
         stages = [[p + (c - d) for p, c, d in zip(places, row, dropped)] for row in path]
     else:
         stages = [places]
+    # until the descent each bar holds its pins straight, as its TCP carries them (at its drop
+    # rotation above the drop); the descent bends a snake's onto the form, as the simulation does
+    # (`pipeline.physics.plies.PlyState.drive`): two straight bars at the drop rotations of an
+    # oblique lie on a curved form pull the fabric between them apart where the form twists
+    carried = [_carried(bar, flat, X_CF[:3, :3], p_CF, material.thickness_m) for bar, flat in zip(bars, on_table)]
+    start = [p if c is None else c + (s - p) for c, s, p in zip(carried, stages[0], places)]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
-    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in stages[0]], dropped, spacing_m)
-    above = _at_spacing([p + APPROACH_M * normal for p in stages[0]], dropped, spacing_m)
+    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, spacing_m)
+    above = _at_spacing([p + APPROACH_M * normal for p in start], dropped, spacing_m)
     R, t = _fit(np.concatenate(lifted), np.concatenate(high))    # the hanging ply clear of the form
     cloth.move_rigidly(R, t)
     moved = [p @ R.T + t for p in lifted]
@@ -234,7 +266,8 @@ def rehearse_option(form: PlyForm, option: Option, material: MaterialProps, tabl
     a team carried at its `pipeline.cell.motion.carry_spacing_mm`, as the robots carry it."""
     grippers = [cell.gripper(g.gripper) for g in option.grips]
     bars = [HeldBar(tuple(g.grip_point_2d), tuple(g.grip_axis_2d or (1.0, 0.0)), spec.length_mm, spec.width_mm,
-                    tuple(g.drop_tcp.position), spec.deformable, tuple(np.asarray(g.drop_tcp.rotation)[:, 0]))
+                    tuple(g.drop_tcp.position), spec.deformable, tuple(map(tuple, np.asarray(g.pick_tcp.rotation))),
+                    tuple(map(tuple, np.asarray(g.drop_tcp.rotation))))
             for g, spec in zip(option.grips, grippers)]
     spacing = carry_spacing_mm(option.grips, grippers, form.nodes_2d, material)
     goal_C_mm = apply(form.mold.X_CP, form.nodes_3d)

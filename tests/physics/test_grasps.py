@@ -2,8 +2,10 @@
 
 import numpy as np
 import pytest
+import shapely.affinity
 
 from factories.cells import NCF, default_motion, make_plies, rectangle
+from pipeline.cell.assign import assign
 from pipeline.cell.form import PlyForm, table_placement
 from pipeline.cell.model import load_cell
 from pipeline.cell.mold import place_mold
@@ -66,3 +68,15 @@ def test_the_full_cloth_agrees_with_the_coarse_one_on_both_layouts(cell):
     assert middle.folded_triangles > 0
     assert rims.particles > 2 * rehearse(cell, "plane", (-340.0, 340.0), spacing_mm=675.0).particles
     assert rims.cost < middle.cost
+
+
+def test_straight_bars_oblique_on_a_curved_form_tear_the_ply_apart(cell):
+    # a 345 x 1100 mm ply 50 degrees oblique to the axis of a concave tool: its long rims are the
+    # team's; carried straight at their drop rotations, the two bars lie on different slopes of the
+    # form and pitch against each other, pulling the fabric between them apart (as the simulation
+    # carries them); the bars across the axis are not pitched apart and carry it
+    shape = shapely.affinity.rotate(rectangle(345, 1100, centre=(500, 1000)), 50)
+    result = assign(make_plies([shape], tool="cylinder"), cell, rehearse=grasps.rehearse_option).plies[0]
+    assert [o.id for o in result.options] == ["rob1+rob2:across"]
+    assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away (strain") for d in result.dropped)
+    assert result.options[0].rehearsal.max_strain < NCF.max_strain
