@@ -137,16 +137,14 @@ def _sustained(values: list[float]) -> float:
     return float(np.minimum(v[:-1], v[1:]).max())
 
 
-def _carried(bar: HeldBar, flat: np.ndarray, R_CF: np.ndarray, p_CF: np.ndarray,
-             thickness_m: float) -> Optional[np.ndarray]:
+def _carried(bar: HeldBar, flat: np.ndarray, picked: np.ndarray, thickness_m: float) -> Optional[np.ndarray]:
     """The pins (k, 3) m of ``bar`` as its TCP carries them to the drop: the pins ``flat`` (k, 3) on
-    the table (the flat pattern laid at ``R_CF``, ``p_CF``: its frame at the fabric's mid-thickness),
-    held rigidly in the pick TCP's frame (`HeldBar.pick_R_C`, on the fabric's top face over the
-    grip point), moved with the TCP to the drop pose (`HeldBar.drop_R_C` at ``drop_C_mm``); None
-    without the rotations."""
+    the table, held rigidly in the pick TCP's frame (`HeldBar.pick_R_C`, on the fabric's top face
+    over ``picked`` (3,), the grip point at the fabric's mid-thickness), moved with the TCP to the
+    drop pose (`HeldBar.drop_R_C` at ``drop_C_mm``); None without the rotations."""
     if bar.pick_R_C is None or bar.drop_R_C is None:
         return None
-    p_CT_pick = R_CF @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF + np.array([0.0, 0.0, 0.5 * thickness_m])
+    p_CT_pick = picked + np.array([0.0, 0.0, 0.5 * thickness_m])
     p_T = (flat - p_CT_pick) @ np.asarray(bar.pick_R_C, float)
     return np.asarray(bar.drop_C_mm, float) / 1000.0 + p_T @ np.asarray(bar.drop_R_C, float).T
 
@@ -205,7 +203,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
 
     on_table = [cloth.x[idx].copy() for idx in pins]
     up = np.array([0.0, 0.0, LIFT_CLEARANCE_M + hang_m(nodes_2d_mm, bars, [b.length_mm for b in bars])])
-    picked = np.array([apply(X_CF, [*bar.grip_point_2d, 0.0]) / 1000.0 for bar in bars])  # on the table, m
+    # the grip points on the table, m, at the fabric's mid-thickness (as the cloth was laid)
+    picked = np.array([X_CF[:3, :3] @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF for bar in bars])
     dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
     lifted = _at_spacing([p + up for p in on_table], picked, spacing_m)
     move(on_table, lifted, LIFT_S, "transport")
@@ -230,7 +229,7 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     # rotation above the drop); the descent bends a snake's onto the form, as the simulation does
     # (`pipeline.physics.plies.PlyState.drive`): two straight bars at the drop rotations of an
     # oblique lie on a curved form pull the fabric between them apart where the form twists
-    carried = [_carried(bar, flat, X_CF[:3, :3], p_CF, material.thickness_m) for bar, flat in zip(bars, on_table)]
+    carried = [_carried(bar, flat, p, material.thickness_m) for bar, flat, p in zip(bars, on_table, picked)]
     start = [p if c is None else c + (s - p) for c, s, p in zip(carried, stages[0], places)]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
     high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, spacing_m)
