@@ -336,7 +336,8 @@ class Option(Strict):
         None,
         description="largest flat distance from the ply's material to what the grips hold (the convex hull of "
         "their footprints' parts on the ply): the longest unheld flap, a guide to folds (a flap longer than "
-        "assign.overhang_bending_lengths × the fabric's bending length hangs down and may fold when laid)",
+        "assign.fold_flap_bending_lengths × the fabric's bending length hangs nearly straight down and folds when "
+        "laid: the assignment ranks such a layout after the others and warns of a ply that has no other)",
     )
 
     @model_validator(mode="after")

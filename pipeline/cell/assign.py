@@ -33,8 +33,10 @@ For each ply:
    infeasible. A team's layouts that do not tear (its rims along the mold axis, id
    ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all kept, the one of least
    `Rehearsal.cost` first (the rims along the axis unless the other is better by
-   `LAYOUT_MARGIN`), so that the plan can take the one whose robots keep their clearance. A
-   predicted fold ranks a layout (through its cost) but drops nothing and warns of nothing: on
+   `LAYOUT_MARGIN`; a layout that leaves a flap unheld which folds when laid, `folds`, only
+   when every other one does too), so that the plan can take the one whose robots keep their
+   clearance; a ply whose every option leaves such a flap is a warning (`fold_warnings`). A fold
+   the coarse cloth predicts ranks a layout (through its cost) but drops nothing and warns of nothing: on
    bench_rehearse's plies the coarse model and the full cloth disagree on a fold for about one
    layout in five, and a wrongly dropped layout sends a ply to a team whose robots may not keep
    their clearance.
@@ -138,10 +140,11 @@ rims along the mold axis first, where the two wrists keep apart best), and the c
 smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
-def ranked(options: list[Option]) -> list[Option]:
+def ranked(options: list[Option], folds: Callable[[Option], bool] = lambda option: False) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
-    layout first: the one of least `Rehearsal.cost`, an earlier one unless a later one is cheaper
-    by `LAYOUT_MARGIN`; the group's other layouts after it, in their order."""
+    layout first: of its layouts that do not ``folds`` (by its unheld flap, `folds`; all of them when
+    every one does), the one of least `Rehearsal.cost`, an earlier one unless a later one
+    is cheaper by `LAYOUT_MARGIN`; the group's other layouts after it, in their order."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 
@@ -150,12 +153,34 @@ def ranked(options: list[Option]) -> list[Option]:
         groups.setdefault(tuple(option.robots), []).append(option)
     out = []
     for group in groups.values():
-        best = group[0]
-        for option in group[1:]:
+        choice = [o for o in group if not folds(o)] or group
+        best = choice[0]
+        for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
         out += [best] + [o for o in group if o is not best]
     return out
+
+
+def folds(option: Option, material: MaterialProps, cell: Cell) -> bool:
+    """Whether ``option``'s layout leaves a flap unheld that folds its ply when laid (`rules.folding_flap_mm`)."""
+    return option.unheld_flap_mm is not None and option.unheld_flap_mm > rules.folding_flap_mm(material, cell.spec.assign)
+
+
+def fold_warnings(plies: PliesArtifact, assigned: list[PlyAssignment], cell: Cell) -> list[str]:
+    """One warning per ply whose every option leaves a flap unheld that folds when laid (`folds`): no
+    layout of the cell's grippers holds it; a third grip would."""
+    warnings = []
+    for ply, assignment in zip(plies.plies, assigned):
+        material = plies.material(ply.material)
+        if assignment.options and all(folds(o, material, cell) for o in assignment.options):
+            flaps = ", ".join(f"{o.id} {o.unheld_flap_mm:.0f} mm" for o in assignment.options)
+            warnings.append(
+                f"ply {ply.name!r} is expected to fold when laid: every grip layout of the cell leaves a flap of it "
+                f"unheld ({flaps}) longer than {cell.spec.assign.fold_flap_bending_lengths:g} × the bending length "
+                f"{rules.bending_length_mm(material):.0f} mm of {material.name!r}, which hangs nearly straight down "
+                f"and folds under (a third grip, on the flap, would hold it)")
+    return warnings
 
 
 def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm, material: MaterialProps,
@@ -193,7 +218,7 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
             kept.append(option)
         else:
             dropped.append(f"{option.id} ({option.layout}): {fault}")
-    return ranked(kept), dropped
+    return ranked(kept, lambda option: folds(option, material, cell)), dropped
 
 
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
@@ -292,4 +317,4 @@ def assign(
         result.append(assign_ply(ply, plies, cell, mold, kins, rehearse))
     progress("assign plies", len(plies.plies), len(plies.plies))
     return Assignment(mold=mold, robots=[r.name for r in cell.spec.robots], plies=result,
-                      warnings=slide_warnings(plies, mold.X_CP[:3, :3]))
+                      warnings=slide_warnings(plies, mold.X_CP[:3, :3]) + fold_warnings(plies, result, cell))

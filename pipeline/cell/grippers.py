@@ -55,6 +55,13 @@ def allowed_overhang_mm(material: MaterialProps, rules: AssignSpec) -> float:
     return rules.overhang_bending_lengths * bending_length_mm(material)
 
 
+def folding_flap_mm(material: MaterialProps, rules: AssignSpec) -> float:
+    """The shortest flap (mm) left unheld beyond a layout's grips that folds the ply when it is laid:
+    ``fold_flap_bending_lengths`` × c; it hangs nearly straight down and folds under
+    (`AssignSpec.fold_flap_bending_lengths`)."""
+    return rules.fold_flap_bending_lengths * bending_length_mm(material)
+
+
 def size_fault(gripper: GripperSpec, along_mm: float, across_mm: float | None, material: MaterialProps,
                rules: AssignSpec) -> str | None:
     """``along_mm``: the ply's length along the gripper; ``across_mm``: its width (None for a team rim)."""

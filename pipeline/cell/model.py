@@ -132,6 +132,15 @@ class AssignSpec(Spec):
         "flap is a cantilever of the fabric, and one of length 2c already droops 41.5° (the ASTM D1388 test "
         "condition), so a longer one folds when it is laid",
     )
+    fold_flap_bending_lengths: float = Field(
+        3.5, gt=0,
+        description="a grip layout that leaves a flap of the ply unheld (beyond the grips' hull) longer than this many "
+        "bending lengths c is expected to fold when laid: such a cantilever droops about 77° (Peirce), hanging "
+        "nearly straight down, so its tip meets the form under its root and the flap folds under. On issue 12's "
+        "corpus (71 simulated plies) the 5 plies laid with a flap over 3.5c folded and none under 3.4c did. The "
+        "assignment puts a team's other layout first when it keeps within this, and warns of a ply whose every "
+        "layout leaves such a flap",
+    )
     single_side_band_mm: float = Field(
         100.0, ge=0,
         description="a robot whose rail lies on the other side of the mold's centre line than a ply's drop "

@@ -2,10 +2,11 @@
 
 import pytest
 
-from factories.cells import NCF, make_plies, rectangle
+from factories.cells import NCF, l_shape, make_plies, rectangle
 from pipeline.artifacts import Rehearsal
 from pipeline.cell.assign import assign
 from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, TEAM_LAYOUTS
+from pipeline.cell.grippers import bending_length_mm, folding_flap_mm
 from pipeline.cell.model import load_cell
 from pipeline.physics.grasps import rehearse_option
 
@@ -118,3 +119,30 @@ def test_a_layout_the_cloth_cannot_rehearse_is_kept_and_ranked_last(cell):
     (ply,) = assign(plies, cell, rehearse=rehearse).plies
     assert [o.layout for o in ply.options] == [TEAM_LAYOUTS[True], TEAM_LAYOUTS[False]]
     assert ply.options[1].rehearsal is None and ply.dropped == []
+
+
+def test_a_layout_whose_unheld_flap_folds_goes_after_one_whose_flap_does_not(cell):
+    # an L with a narrow notch: the rims along the axis leave its leg's corner unheld further out
+    # than 3.5 bending lengths, the rims across it do not; the cloth finds both alike
+    limit = folding_flap_mm(NCF, cell.spec.assign)
+    assert limit == pytest.approx(3.5 * bending_length_mm(NCF))
+    plies = make_plies([l_shape(1400, 1800, 250, 900)], tool="plane")
+    result = assign(plies, cell, rehearse=stub({layout: figures() for layout in TEAM_LAYOUTS.values()}))
+    first, second = result.plies[0].options
+    assert first.layout == TEAM_LAYOUTS[True] and first.unheld_flap_mm < limit < second.unheld_flap_mm
+    assert second.layout == TEAM_LAYOUTS[False] and result.warnings == []
+    # the same figures on a rectangle keep the rims along the axis first
+    (square,) = assign(make_plies([rectangle(1400, 1800)], tool="plane"),
+                       cell, rehearse=stub({layout: figures() for layout in TEAM_LAYOUTS.values()})).plies
+    assert square.options[0].layout == TEAM_LAYOUTS[False]
+
+
+def test_a_ply_whose_every_layout_leaves_a_folding_flap_is_kept_with_a_warning_naming_it(cell):
+    plies = make_plies([l_shape(1600, 1600, 800, 800)], tool="plane")
+    result = assign(plies, cell, rehearse=stub({layout: figures() for layout in TEAM_LAYOUTS.values()}))
+    (ply,) = result.plies
+    assert len(ply.options) == 2 and ply.infeasible_reason is None
+    assert all(o.unheld_flap_mm > folding_flap_mm(NCF, cell.spec.assign) for o in ply.options)
+    (warning,) = result.warnings
+    assert warning.startswith(f"ply {ply.name!r} is expected to fold when laid")
+    assert all(f"{o.id} {o.unheld_flap_mm:.0f} mm" in warning for o in ply.options) and "third grip" in warning
