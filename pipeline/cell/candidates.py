@@ -11,8 +11,9 @@ rules that make or refuse one (the gripper rules themselves are in ``pipeline.ce
   (``across``: the bars across the mold axis, bending along its arc; `TEAM_LAYOUTS`), each along
   the ply's own rim on that side
   (:func:`rim_line`: a trapezoid's slanted rim, not the rectangle's side, so no corner is left
-  beyond the bar), its centre line ``rim_inset`` × span (at least half a gripper width) in from
-  the rim; each robot takes the rim nearer its rail.
+  beyond the bar), its centre line ``rim_inset`` × span (at least half a gripper width, at most
+  what leaves the overhang beyond it that the size rule allows) in from the rim; each robot takes
+  the rim nearer its rail.
 * Every grip on material (:func:`place_on_material`): the footprint's centre is moved over the
   flat pattern (shapely) to where it holds the most material, nearest the nominal position
   among equals; at least ``min_coverage`` of the footprint between the first and last point
@@ -261,17 +262,22 @@ def rim_line(form: PlyForm, direction: np.ndarray, sign: float, span: float, edg
 
 
 def team_candidate(
-    form: PlyForm, pair: tuple[str, str], gs: tuple[GripperSpec, GripperSpec], cell: Cell, axis_2d: np.ndarray,
-    kins: dict[str, RobotKinematics], across: bool = False,
+    form: PlyForm, pair: tuple[str, str], gs: tuple[GripperSpec, GripperSpec], material: MaterialProps, cell: Cell,
+    axis_2d: np.ndarray, kins: dict[str, RobotKinematics], across: bool = False,
 ) -> Candidate | str:
-    """One gripper per rim (`team_rims`); on a non-convex ply a grip may move inward (up to one more
-    inset, then, if still off material, up to 35 % of the span) until its footprint is on material."""
+    """One gripper per rim (`team_rims`), its centre line ``rim_inset`` × span in from the rim, but
+    no further than leaves the ``material`` an overhang beyond the bar that the size rule allows
+    beyond a gripper's ends (`rules.allowed_overhang_mm`: on a long span of a light fabric the
+    inset alone leaves a flap that folds when laid), and never less than half the bar's width; on
+    a non-convex ply a grip may move inward (up to one more inset, then, if still off material, up
+    to 35 % of the span) until its footprint is on material."""
     inset = cell.spec.assign.rim_inset
+    overhang = rules.allowed_overhang_mm(material, cell.spec.assign)
     direction, length, span = team_rims(form, axis_2d, across)
     sideways = np.array([-direction[1], direction[0]])
     centres, axes = [], []
     for sign, g in zip((-1.0, 1.0), gs):
-        edge = max(inset * span, 0.5 * g.width_mm)  # the bar stays within the rim
+        edge = max(min(inset * span, 0.5 * g.width_mm + overhang), 0.5 * g.width_mm)  # the bar stays within the rim
         along, nominal = rim_line(form, direction, sign, span, edge, g.length_mm)
         kappa = form.curvatures(nominal, along)
         if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then
@@ -353,7 +359,7 @@ def team_candidates(form: PlyForm, material: MaterialProps, mass_kg: float, cell
             if fault:
                 faults.append(prefix + fault)
                 continue
-            found = team_candidate(form, (a.name, b.name), (g_a, g_b), cell, axis_2d, kins, across)
+            found = team_candidate(form, (a.name, b.name), (g_a, g_b), material, cell, axis_2d, kins, across)
             if isinstance(found, Candidate):
                 candidates.append(found)
             else:
@@ -380,7 +386,7 @@ def library_gripper_that_takes(form: PlyForm, material: MaterialProps, mass_kg: 
             team = (
                 team_fault(form, g, material, cell, axis_2d)
                 or rules.weight_fault([g, g], mass_kg, spec)
-                or team_candidate(form, (robots[0], robots[1]), (g, g), cell, axis_2d, kins)
+                or team_candidate(form, (robots[0], robots[1]), (g, g), material, cell, axis_2d, kins)
             )
         if isinstance(alone, Candidate) or isinstance(team, Candidate):
             return g

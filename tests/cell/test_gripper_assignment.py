@@ -381,8 +381,36 @@ def test_a_team_across_a_tapering_strip_holds_it_at_its_ends(cell, kins):
     plies = make_plies([strip], tool="plane")
     form = PlyForm(plies.plies[0], place_mold(plies, cell.spec.mold))
     g = cell.gripper("SV-2400")
-    team = team_candidate(form, ("rob1", "rob2"), (g, g), cell, form.mold_axis_2d(), kins, across=True)
+    team = team_candidate(form, ("rob1", "rob2"), (g, g), plies.material(plies.plies[0].material), cell,
+                          form.mold_axis_2d(), kins, across=True)
     ends = default_motion(0).forward(np.array([[0.0, 0.0], [0.0, 2000.0]]))
     flaps = sorted(float(np.min(np.linalg.norm(ends - np.asarray(c), axis=1))) for c in team.centres)
     inset = cell.spec.assign.rim_inset * 2000
     assert flaps == pytest.approx([inset, inset], abs=30.0)
+
+
+def test_a_team_s_bar_across_a_long_strip_of_a_light_fabric_leaves_no_more_flap_beyond_it_than_the_size_rule(cell, kins):
+    """rim_inset × a 2400 mm span puts a bar's centre line 180 mm in from the strip's end: with a
+    fabric of bending length 23 mm that leaves a 120 mm flap (5 bending lengths) beyond the bar,
+    which folds when laid. The bar comes out to the overhang the size rule allows beyond a
+    gripper's ends (2 bending lengths); on a 1600 mm strip of NCF (c = 45 mm) the plain inset
+    leaves less than that, and stays."""
+    from pipeline.cell.candidates import team_candidate
+    from pipeline.cell.form import PlyForm
+    from pipeline.cell.grippers import allowed_overhang_mm
+    from pipeline.cell.mold import place_mold
+
+    light = NCF.model_copy(update={"name": "LIGHT", "bending_rigidity_Nm": NCF.bending_rigidity_Nm / 8})
+    g = cell.gripper("SV-2400")
+    inset = cell.spec.assign.rim_inset
+    allowed = allowed_overhang_mm(light, cell.spec.assign)
+    assert allowed < inset * 2400 - 0.5 * g.width_mm
+    for material, length, beyond in ((light, 2400.0, allowed), (NCF, 1600.0, inset * 1600 - 0.5 * g.width_mm)):
+        plies = make_plies([Polygon([(-150, 0), (150, 0), (150, length), (-150, length)])], tool="plane",
+                           materials=(material,))
+        form = PlyForm(plies.plies[0], place_mold(plies, cell.spec.mold))
+        team = team_candidate(form, ("rob1", "rob2"), (g, g), material, cell, form.mold_axis_2d(), kins, across=True)
+        ends = default_motion(0).forward(np.array([[0.0, 0.0], [0.0, length]]))
+        flaps = sorted(float(np.min(np.linalg.norm(ends - np.asarray(c), axis=1))) - 0.5 * g.width_mm
+                       for c in team.centres)
+        assert flaps == pytest.approx([beyond, beyond], abs=5.0), material.name
