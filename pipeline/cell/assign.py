@@ -34,12 +34,12 @@ For each ply:
    ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all kept, the one of least
    `Rehearsal.cost` first (the rims along the axis unless the other is better by
    `LAYOUT_MARGIN`; a layout that leaves a flap unheld which folds when laid, `folds`, only
-   when every other one does too), so that the plan can take the one whose robots keep their
-   clearance; a ply whose every option leaves such a flap is a warning (`fold_warnings`). A fold
-   the coarse cloth predicts ranks a layout (through its cost) but drops nothing and warns of nothing: on
-   bench_rehearse's plies the coarse model and the full cloth disagree on a fold for about one
-   layout in five, and a wrongly dropped layout sends a ply to a team whose robots may not keep
-   their clearance.
+   when every other one does too, and then the one of the shortest flap), so that the plan can
+   take the one whose robots keep their clearance; a ply whose every option leaves such a flap
+   is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout (through its
+   cost) but drops nothing and warns of nothing: on bench_rehearse's plies the coarse model and
+   the full cloth disagree on a fold for about one layout in five, and a wrongly dropped layout
+   sends a ply to a team whose robots may not keep their clearance.
 
 A ply left with no option gets ``infeasible_reason``; when a gripper of the
 library that the cell does not mount could take it, the reason says so. A ply that
@@ -142,9 +142,9 @@ smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide
 
 def ranked(options: list[Option], folds: Callable[[Option], bool] = lambda option: False) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
-    layout first: of its layouts that do not ``folds`` (by its unheld flap, `folds`; all of them when
-    every one does), the one of least `Rehearsal.cost`, an earlier one unless a later one
-    is cheaper by `LAYOUT_MARGIN`; the group's other layouts after it, in their order."""
+    layout first: of its layouts that do not ``folds`` (by its unheld flap, `folds`), the one of least
+    `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
+    one folds, the one of the shortest unheld flap; the group's other layouts after it, in their order."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 
@@ -153,7 +153,9 @@ def ranked(options: list[Option], folds: Callable[[Option], bool] = lambda optio
         groups.setdefault(tuple(option.robots), []).append(option)
     out = []
     for group in groups.values():
-        choice = [o for o in group if not folds(o)] or group
+        # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
+        # cost, whose folds flip with a small move of a bar)
+        choice = [o for o in group if not folds(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
         best = choice[0]
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:

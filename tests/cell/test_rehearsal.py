@@ -6,7 +6,7 @@ from factories.cells import NCF, l_shape, make_plies, rectangle
 from pipeline.artifacts import Rehearsal
 from pipeline.cell.assign import assign
 from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, TEAM_LAYOUTS
-from pipeline.cell.grippers import bending_length_mm, folding_flap_mm
+from pipeline.cell.grippers import allowed_overhang_mm, bending_length_mm, folding_flap_mm
 from pipeline.cell.model import load_cell
 from pipeline.physics.grasps import rehearse_option
 
@@ -40,7 +40,11 @@ def test_a_strip_longer_than_a_bar_is_carried_by_its_ends_once_the_layout_is_reh
     (option,) = ply.options
     assert option.layout == TEAM_LAYOUTS[True] and option.robots == ["rob1", "rob2"] and option.id == "rob1+rob2:across"
     assert option.rehearsal is not None and option.rehearsal.particles > 0
-    assert option.spacing_mm == pytest.approx(2600 - 2 * 195, abs=1.0)     # the bars across its two ends
+    # the bars across its two ends, each leaving the overhang the size rule allows beyond it (rim_inset
+    # × 2600 mm would leave more)
+    edge = 0.5 * cell.gripper("SV-2400").width_mm + allowed_overhang_mm(NCF, cell.spec.assign)
+    assert edge < cell.spec.assign.rim_inset * 2600
+    assert option.spacing_mm == pytest.approx(2600 - 2 * edge, abs=1.0)
 
 
 def test_every_option_carries_its_rehearsal_and_its_layout(cell):
@@ -146,3 +150,13 @@ def test_a_ply_whose_every_layout_leaves_a_folding_flap_is_kept_with_a_warning_n
     (warning,) = result.warnings
     assert warning.startswith(f"ply {ply.name!r} is expected to fold when laid")
     assert all(f"{o.id} {o.unheld_flap_mm:.0f} mm" in warning for o in ply.options) and "third grip" in warning
+
+
+def test_of_layouts_that_all_leave_a_folding_flap_the_shortest_flap_goes_first(cell):
+    # the coarse cloth prefers the rims along the axis, but both flaps fold: the shorter one folds least
+    plies = make_plies([l_shape(1200, 1600, 500, 800)], tool="plane")
+    rehearse = stub({TEAM_LAYOUTS[False]: figures(mean=0.2), TEAM_LAYOUTS[True]: figures(folded=9, mean=30.0)})
+    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    first, second = ply.options
+    assert folding_flap_mm(NCF, cell.spec.assign) < first.unheld_flap_mm < second.unheld_flap_mm
+    assert first.layout == TEAM_LAYOUTS[True]
