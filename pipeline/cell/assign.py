@@ -140,9 +140,9 @@ rims along the mold axis first, where the two wrists keep apart best), and the c
 smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
-def ranked(options: list[Option], folds: Callable[[Option], bool] = lambda option: False) -> list[Option]:
+def ranked(options: list[Option], folding: Callable[[Option], bool] = lambda option: False) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
-    layout first: of its layouts that do not ``folds`` (by its unheld flap, `folds`), the one of least
+    layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
     one folds, the one of the shortest unheld flap; the group's other layouts after it, in their order."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
@@ -155,7 +155,7 @@ def ranked(options: list[Option], folds: Callable[[Option], bool] = lambda optio
     for group in groups.values():
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
         # cost, whose folds flip with a small move of a bar)
-        choice = [o for o in group if not folds(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
+        choice = [o for o in group if not folding(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
         best = choice[0]
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
