@@ -130,9 +130,10 @@ class AssignSpec(Spec):
         description="a ply may reach this many of its material's bending lengths c (Peirce: c = (G/(m_A g))^(1/3)) "
         "beyond each end of a gripper along its long axis, and (single gripper) beyond each long side: an unheld "
         "flap is a cantilever of the fabric, and one of length 2c already droops 41.5° (the ASTM D1388 test "
-        "condition). Also how far a team's bar may sit in from its rim. 3 lets one bar take wider plies and more "
-        "parts through, but on issue 12's corpora one bar's side flaps of 113-165 mm folded on a concave tool "
-        "where two bars had laid the plies (README, \"One bar for wider plies\")",
+        "condition). It also bounds the flap beyond a team's bar (how far in from its rim the bar sits). 3 "
+        "lets one bar take wider plies and more parts through, but on issue 12's corpora one bar's side flaps of "
+        "113-165 mm folded on a concave tool where two bars had laid the plies (README, \"One bar for wider "
+        "plies\")",
     )
     fold_flap_bending_lengths: float = Field(
         3.5, gt=0,
