@@ -166,7 +166,8 @@ def ranked(options: list[Option], folding: Callable[[Option], bool] = lambda opt
 
 def folds(option: Option, material: MaterialProps, cell: Cell) -> bool:
     """Whether ``option``'s layout leaves a flap unheld that folds its ply when laid (`rules.folding_flap_mm`)."""
-    return option.unheld_flap_mm is not None and option.unheld_flap_mm > rules.folding_flap_mm(material, cell.spec.assign)
+    flap = option.unheld_flap_mm
+    return flap is not None and flap > rules.folding_flap_mm(material, cell.spec.assign)
 
 
 def fold_warnings(plies: PliesArtifact, assigned: list[PlyAssignment], cell: Cell) -> list[str]:
