@@ -140,7 +140,7 @@ rims along the mold axis first, where the two wrists keep apart best), and the c
 smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
-def ranked(options: list[Option], folding: Callable[[Option], bool] = lambda option: False) -> list[Option]:
+def ranked(options: list[Option], folding: Callable[[Option], bool]) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every

@@ -277,7 +277,7 @@ def team_candidate(
     sideways = np.array([-direction[1], direction[0]])
     centres, axes = [], []
     for sign, g in zip((-1.0, 1.0), gs):
-        edge = max(min(inset * span, 0.5 * g.width_mm + overhang), 0.5 * g.width_mm)  # the bar stays within the rim
+        edge = float(np.clip(inset * span, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))  # the bar within the rim
         along, nominal = rim_line(form, direction, sign, span, edge, g.length_mm)
         kappa = form.curvatures(nominal, along)
         if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then

@@ -142,8 +142,8 @@ class AssignSpec(Spec):
         "nearly straight down, so its tip meets the form under its root and the flap folds under. Simulated on "
         "issue 12's corpus (seeds 7000-7015, 71 plies laid before this rule), the 5 plies laid with a flap over 3.5c "
         "folded and none under 3.4c; on parts it had not seen (seeds 8000-8015, 47 plies laid with it), all 6 over "
-        "3.5c folded and 3 of the 41 under it. The assignment puts a team's other layout first when it keeps within this (when none does, "
-        "the shortest flap), and warns of a ply whose every layout leaves such a flap",
+        "3.5c folded and 3 of the 41 under it. The assignment puts a team's other layout first when it keeps "
+        "within this (when none does, the shortest flap), and warns of a ply whose every layout leaves such a flap",
     )
     single_side_band_mm: float = Field(
         100.0, ge=0,
