@@ -340,6 +340,13 @@ class Option(Strict):
         "laid: the assignment ranks such a layout after the others and warns of a ply that has no other)",
     )
 
+    spare: bool = Field(
+        False,
+        description="a layout offered only for when every other option of the ply is unsafe: the plan leaves it "
+        "out while one of them keeps the clearance (one bar with assign.spare_overhang_bending_lengths for a ply "
+        "that only a team takes within assign.overhang_bending_lengths)",
+    )
+
     @model_validator(mode="after")
     def _one_grip_per_robot(self):
         if sorted(g.robot for g in self.grips) != sorted(self.robots) or len(set(self.robots)) != len(self.robots):

@@ -21,13 +21,17 @@ For each ply:
    first only to the robots whose rail is on the ply's side of the mold's centre line
    (:func:`robots_by_side`), to the others only when none of those takes or reaches it (a
    robot laying a ply on the far side reaches into the other's workspace). Team: only when
-   no single robot takes it (or none that does reaches it), for every pair of robots.
-   Every grip on material (``candidates``).
+   no single robot takes it (or none that does reaches it), for every pair of robots; and
+   when none takes it within the size rule, one robot's bar under the wider overhang of
+   ``assign.spare_overhang_bending_lengths`` as the team's spare (``<robot>:spare``,
+   `Option.spare`): the plan takes it only when every team layout is unsafe (over a narrow
+   ply the two wrists meet). Every grip on material (``candidates``).
 4. Poses and reach (``poses``): an option that a robot does not reach is dropped with the reason.
 5. Rehearsal, when the assignment is given one (``rehearse``: the stage passes
    `pipeline.physics.grasps.rehearse_option`, a coarse cloth laid by the layout). Each team
-   layout left is rehearsed (a single robot's bar is not: it has no other layout to be compared
-   with, it carries only the ply's weight, a few newtons, and the size rule bounds its flaps). A
+   layout and spare left is rehearsed (a single robot's bar within the size rule is not: it has
+   no other layout to be compared with, it carries only the ply's weight, a few newtons, and the
+   size rule bounds its flaps). A
    layout that tears the ply away (strain over the material's limit, a load over the weaker
    gripper's holding force) is dropped with that reason; a ply that every layout tears away is
    infeasible. A team's layouts that do not tear (its rims along the mold axis, id
@@ -35,8 +39,8 @@ For each ply:
    `Rehearsal.cost` first (the rims along the axis unless the other is better by
    `LAYOUT_MARGIN`; a layout that leaves a flap unheld which folds when laid, `folds`, only
    when every other one does too, and then the one of the shortest flap), so that the plan can
-   take the one whose robots keep their clearance; a ply whose every option leaves such a flap
-   is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout (through its
+   take the one whose robots keep their clearance; a ply whose every option (but a spare) leaves
+   such a flap is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout (through its
    cost) but drops nothing and warns of nothing: on bench_rehearse's plies the coarse model and
    the full cloth disagree on a fold for about one layout in five, and a wrongly dropped layout
    sends a ply to a team whose robots may not keep their clearance.
@@ -172,12 +176,14 @@ def folds(option: Option, material: MaterialProps, cell: Cell) -> bool:
 
 def fold_warnings(plies: PliesArtifact, assigned: list[PlyAssignment], cell: Cell) -> list[str]:
     """One warning per ply whose every option leaves a flap unheld that folds when laid (`folds`): no
-    layout of the cell's grippers holds it; a third grip would."""
+    layout of the cell's grippers holds it; a third grip would. A spare (`Option.spare`) counts only
+    on a ply that has nothing else: the plan takes it only when the others are unsafe."""
     warnings = []
     for ply, assignment in zip(plies.plies, assigned):
         material = plies.material(ply.material)
-        if assignment.options and all(folds(o, material, cell) for o in assignment.options):
-            flaps = ", ".join(f"{o.id} {o.unheld_flap_mm:.0f} mm" for o in assignment.options)
+        preferred = [o for o in assignment.options if not o.spare] or assignment.options  # the plan's first choices
+        if preferred and all(folds(o, material, cell) for o in preferred):
+            flaps = ", ".join(f"{o.id} {o.unheld_flap_mm:.0f} mm" for o in preferred)
             warnings.append(
                 f"ply {ply.name!r} is expected to fold when laid: every grip layout of the cell leaves a flap of it "
                 f"unheld ({flaps}) longer than {cell.spec.assign.fold_flap_bending_lengths:g} × the bending length "
@@ -268,23 +274,35 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
         return options, dropped + failed
 
     near, far = robots_by_side(form, cell, mold, kins)
-    singles, single_faults = single_candidates(form, near, material, mass_kg, cell)
-    options, dropped = offered(singles)
-    if options:
-        dropped += _far_not_offered(far)
-    else:
-        far_singles, far_faults = single_candidates(form, far, material, mass_kg, cell)
-        singles, single_faults = singles + far_singles, single_faults + far_faults
-        options, far_dropped = offered(far_singles)
-        dropped += far_dropped
-    # a team when no single robot takes the ply, or none of those that do reaches it
-    teams, team_faults = [], []
+
+    def alone(spare: bool = False):
+        """(candidates, their faults, options, dropped) of single robots: those on the ply's side
+        first, the others only when none of those is left (the spare, `single_candidates`, rehearsed)."""
+        singles, faults = single_candidates(form, near, material, mass_kg, cell, spare)
+        options, dropped = offered(singles, rehearsing=spare)
+        if options:
+            dropped += _far_not_offered(far)
+        else:
+            far_singles, far_faults = single_candidates(form, far, material, mass_kg, cell, spare)
+            singles, faults = singles + far_singles, faults + far_faults
+            options, far_dropped = offered(far_singles, rehearsing=spare)
+            dropped += far_dropped
+        return singles, faults, options, dropped
+
+    singles, single_faults, options, dropped = alone()
+    # a team when no single robot takes the ply, or none of those that do reaches it; and one
+    # robot under the spare's overhang, for when every team layout is unsafe
+    teams, team_faults, spares = [], [], []
     if not options:
         layouts = (False, True) if rehearse is not None else (False,)
         teams, team_faults = team_candidates(form, material, mass_kg, cell, axis_2d, kins, layouts)
         options, team_dropped = offered(teams, rehearsing=True)
         dropped += team_dropped
-    if not singles and not teams:
+        if not singles and cell.spec.assign.spare_overhang_bending_lengths > cell.spec.assign.overhang_bending_lengths:
+            spares, _, spare_options, spare_dropped = alone(spare=True)
+            options += spare_options
+            dropped = _unique(dropped + spare_dropped)
+    if not singles and not teams and not spares:
         parts = [f"alone: {'; '.join(_unique(single_faults))}"]
         if len(cell.spec.robots) >= 2:
             parts.append(f"as a team: {'; '.join(_unique(team_faults))}")

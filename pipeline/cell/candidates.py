@@ -4,7 +4,8 @@ Owns: :class:`Candidate` (robots, grippers, grip centres and axes in the flat pa
 rules that make or refuse one (the gripper rules themselves are in ``pipeline.cell.grippers``):
 
 * Single robot (:func:`single_candidates`): per robot, the first mounted gripper that takes the
-  ply alone, along the minimum rectangle's long side.
+  ply alone, along the minimum rectangle's long side; with ``spare``, under the wider overhang of a
+  team's spare (`SPARE_LAYOUT`, for a ply that only a team takes within the size rule).
 * Team (:func:`team_candidates`), for every pair of robots: one gripper on each of the two
   rectangle sides nearest to parallel with the mold axis (the long sides when both are within
   ``NEAR_45_DEG`` of 45°, :func:`team_rims`), and as a second layout on the other two sides
@@ -38,7 +39,7 @@ import shapely
 from pipeline.artifacts import MaterialProps
 from pipeline.cell import grippers as rules
 from pipeline.cell.form import PlyForm, footprint
-from pipeline.cell.model import Cell, GripperSpec, RobotSpec
+from pipeline.cell.model import AssignSpec, Cell, GripperSpec, RobotSpec
 from pipeline.cell.robot import RobotKinematics
 
 ALONG_SAMPLES = 9
@@ -56,6 +57,10 @@ ACROSS_TAG = "across"
 """An option of a team's rims across the mold axis has the id ``<robots>:across`` (`Candidate.tag`),
 so that it can stand beside the same robots' rims along the axis."""
 SINGLE_LAYOUT = "bar along the long side"
+SPARE_LAYOUT = "one bar along the long side, the team's spare"
+"""A single robot's bar on a ply that only a team takes within the size rule, under the spare's wider
+overhang (`AssignSpec.spare_overhang_bending_lengths`); its option id is ``<robot>:spare``."""
+SPARE_TAG = "spare"
 
 
 @dataclass
@@ -75,6 +80,11 @@ class Candidate:
     def id(self) -> str:
         """The option's id: its robots joined by ``+``, and ``:<tag>`` for a layout other than the first."""
         return "+".join(self.robots) + (f":{self.tag}" if self.tag else "")
+
+    @property
+    def spare(self) -> bool:
+        """Whether it is a team's spare (`SPARE_LAYOUT`): for when every team layout is unsafe."""
+        return self.tag == SPARE_TAG
 
 
 # --------------------------------------------------------------------------- grips on material
@@ -152,9 +162,17 @@ def unheld_flap_mm(form: PlyForm, cand: Candidate) -> float:
 # --------------------------------------------------------------------------- one robot
 
 
-def single_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, mass_kg: float, cell: Cell) -> Optional[str]:
-    """Why ``g`` cannot take the ply alone (material, size, weight, curvature along the long side), or None."""
+def spare_rules(cell: Cell) -> AssignSpec:
+    """The cell's assignment rules with the spare's overhang (`AssignSpec.spare_overhang_bending_lengths`)."""
     spec = cell.spec.assign
+    return spec.model_copy(update={"overhang_bending_lengths": spec.spare_overhang_bending_lengths})
+
+
+def single_fault(form: PlyForm, g: GripperSpec, material: MaterialProps, mass_kg: float, cell: Cell,
+                 spec: Optional[AssignSpec] = None) -> Optional[str]:
+    """Why ``g`` cannot take the ply alone (material, size, weight, curvature along the long side) under
+    ``spec`` (None: the cell's rules), or None."""
+    spec = spec or cell.spec.assign
     kappa = form.curvatures(form.rect_center, form.long_dir)
     return (
         rules.material_fault(g, material)
@@ -173,15 +191,19 @@ def single_candidate(form: PlyForm, robot: str, g: GripperSpec, cell: Cell) -> C
 
 
 def single_candidates(form: PlyForm, robots: list[RobotSpec], material: MaterialProps, mass_kg: float,
-                      cell: Cell) -> tuple[list[Candidate], list[str]]:
+                      cell: Cell, spare: bool = False) -> tuple[list[Candidate], list[str]]:
     """(candidates, faults): for each of ``robots``, the candidate of its first mounted gripper
-    that takes the ply alone; the faults of the grippers tried before it (or of all of them)."""
+    that takes the ply alone; the faults of the grippers tried before it (or of all of them).
+    With ``spare``: under the spare's overhang (`spare_rules`), as the team's spare (`SPARE_LAYOUT`)."""
+    spec = spare_rules(cell) if spare else None
     candidates, faults = [], []
     for robot in robots:
         for name in robot.grippers:
             g = cell.gripper(name)
-            found = single_fault(form, g, material, mass_kg, cell) or single_candidate(form, robot.name, g, cell)
+            found = single_fault(form, g, material, mass_kg, cell, spec) or single_candidate(form, robot.name, g, cell)
             if isinstance(found, Candidate):
+                if spare:
+                    found.layout, found.tag = SPARE_LAYOUT, SPARE_TAG
                 candidates.append(found)
                 break
             faults.append(found)

@@ -136,7 +136,8 @@ def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: 
             )
         )
     return Option(id=cand.id, robots=cand.robots, grips=grips, spacing_mm=cand.spacing_mm,
-                  unheld_flap_mm=round(unheld_flap_mm(form, cand), 1), layout=cand.layout)
+                  unheld_flap_mm=round(unheld_flap_mm(form, cand), 1), layout=cand.layout,
+                  spare=cand.spare)
 
 
 def reachable_options(form: PlyForm, candidates: list[Candidate], table: TablePlacement, thickness_mm: float,

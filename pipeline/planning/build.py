@@ -81,7 +81,8 @@ def build_instance(
                 if robot not in robots:
                     robots.append(robot)
             if timer is None:
-                options.append(JobOption(option.id, tuple(option.robots), ABSTRACT["pick"], ABSTRACT["place"], ABSTRACT["return"]))
+                options.append(JobOption(option.id, tuple(option.robots), ABSTRACT["pick"], ABSTRACT["place"], ABSTRACT["return"],
+                                         option.spare))
                 continue
             for grip in option.grips:
                 try:
@@ -95,7 +96,7 @@ def build_instance(
             if times is None:
                 faults.append(f"option {option.id}: {fault}")
                 continue
-            options.append(JobOption(option.id, tuple(option.robots), *times.slots(KINEMATIC_RESOLUTION)))
+            options.append(JobOption(option.id, tuple(option.robots), *times.slots(KINEMATIC_RESOLUTION), option.spare))
         if not options:
             raise Infeasible(f"no option's motion can be made ({'; '.join(faults)})", file=assignment_file, ply=name)
         j = dep_index[name]

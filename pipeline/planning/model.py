@@ -30,13 +30,15 @@ KINDS: tuple[Kind, ...] = ("pick", "place", "return")
 
 @dataclass(frozen=True)
 class JobOption:
-    """One way to do a job: the robots (all of them take part in all three actions) and the durations."""
+    """One way to do a job: the robots (all of them take part in all three actions) and the durations;
+    ``spare``: for when the job's other options are unsafe (`pipeline.artifacts.Option.spare`)."""
 
     id: str
     robots: tuple[str, ...]
     pick: float
     place: float
     ret: float
+    spare: bool = False
 
     def duration(self, kind: Kind) -> float:
         return {"pick": self.pick, "place": self.place, "return": self.ret}[kind]

@@ -262,19 +262,22 @@ def conflicts_of(run_dir: Path, instance: Instance, assignment: AssignmentArtifa
 
 
 def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
-    """(job, option) of every option that a safe option of the same robots precedes in its job:
-    a team's second layout (`pipeline.cell.assign`, ``rob1+rob2:across``) is there for when its
-    first is unsafe. The planners cannot tell two layouts apart (they take the same slots), so a
-    spare one left in would be taken as often as the preferred one."""
+    """(job, option) of every option that a safe option of the same robots precedes in its job, and
+    of every spare (`JobOption.spare`) in a job with a safe option that is not: a team's second
+    layout (`pipeline.cell.assign`, ``rob1+rob2:across``) and one robot's bar beside a team
+    (``rob1:spare``) are there for when the first are unsafe. The planners cannot tell two layouts
+    apart (they take the same slots), so a second one left in would be taken as often as the
+    preferred one; and a spare, which frees a robot, would be taken for the time it saves."""
     spare = set()
     for job in instance.jobs:
+        safe = [o for o in job.options if (job.name, o.id) not in unsafe]
+        keep_spares = all(o.spare for o in safe)
         seen = set()
-        for option in job.options:
-            if (job.name, option.id) in unsafe:
-                continue
-            if option.robots in seen:
+        for option in safe:
+            if option.robots in seen or (option.spare and not keep_spares):
                 spare.add((job.name, option.id))
-            seen.add(option.robots)
+            else:
+                seen.add(option.robots)
     return spare
 
 

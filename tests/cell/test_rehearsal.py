@@ -2,10 +2,10 @@
 
 import pytest
 
-from factories.cells import NCF, l_shape, make_plies, rectangle
+from factories.cells import NCF, l_shape, make_plies, rectangle, with_rules
 from pipeline.artifacts import Rehearsal
 from pipeline.cell.assign import assign
-from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, TEAM_LAYOUTS
+from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, SPARE_LAYOUT, TEAM_LAYOUTS
 from pipeline.cell.grippers import allowed_overhang_mm, bending_length_mm, folding_flap_mm
 from pipeline.cell.model import load_cell
 from pipeline.physics.grasps import rehearse_option
@@ -34,9 +34,10 @@ def stub(by_layout: dict):
 
 def test_a_strip_longer_than_a_bar_is_carried_by_its_ends_once_the_layout_is_rehearsed(cell):
     plies = make_plies([rectangle(300, 2600, centre=(0.0, 5000.0))], tool="plane")
-    (unrehearsed,) = assign(plies, cell).plies
+    no_spare = with_rules(cell, spare_overhang_bending_lengths=cell.spec.assign.overhang_bending_lengths)
+    (unrehearsed,) = assign(plies, no_spare).plies
     assert "too large" in unrehearsed.infeasible_reason
-    (ply,) = assign(plies, cell, rehearse=rehearse_option).plies
+    (ply,) = assign(plies, no_spare, rehearse=rehearse_option).plies
     (option,) = ply.options
     assert option.layout == TEAM_LAYOUTS[True] and option.robots == ["rob1", "rob2"] and option.id == "rob1+rob2:across"
     assert option.rehearsal is not None and option.rehearsal.particles > 0
@@ -160,3 +161,41 @@ def test_of_layouts_that_all_leave_a_folding_flap_the_shortest_flap_goes_first(c
     first, second = ply.options
     assert folding_flap_mm(NCF, cell.spec.assign) < first.unheld_flap_mm < second.unheld_flap_mm
     assert first.layout == TEAM_LAYOUTS[True]
+
+
+def test_a_ply_only_a_team_takes_within_the_size_rule_gets_one_bar_as_the_team_s_spare(cell):
+    c = bending_length_mm(NCF)
+    bar = cell.gripper("SV-2400").width_mm
+    # across: wider than one bar takes with 2c on each side, narrower than with 3c; then one wider than that
+    narrow, wide = bar + 5 * c, bar + 7 * c
+    plies = make_plies([rectangle(narrow, 1000), rectangle(wide, 1000, centre=(0.0, 3000.0))])
+    (taken, not_taken) = assign(plies, cell, rehearse=rehearse_option).plies
+    teams = [o for o in taken.options if len(o.robots) == 2]
+    spares = [o for o in taken.options if o.spare]
+    assert teams and spares and taken.options == teams + spares     # the team's layouts first, the spares after
+    assert not any(o.spare for o in teams)
+    for option in spares:
+        assert option.layout == SPARE_LAYOUT and option.id == f"{option.robots[0]}:spare"
+        assert option.rehearsal is not None and option.rehearsal.particles > 0
+    assert not_taken.options and not any(o.spare for o in not_taken.options)
+    # a spare overhang no wider than the size rule's offers none
+    no_spare = with_rules(cell, spare_overhang_bending_lengths=cell.spec.assign.overhang_bending_lengths)
+    (team_only, _) = assign(plies, no_spare).plies
+    assert team_only.options and not any(o.spare or len(o.robots) == 1 for o in team_only.options)
+
+
+def test_a_team_s_spare_does_not_hide_a_fold_that_the_team_s_layouts_leave(cell):
+    from pipeline.cell.assign import fold_warnings
+    c, bar = bending_length_mm(NCF), cell.gripper("SV-2400").width_mm
+    plies = make_plies([rectangle(bar + 5 * c, 1000)])
+    (ply,) = assign(plies, cell).plies
+    assert any(o.spare for o in ply.options) and any(not o.spare for o in ply.options)
+    long_flap = 2 * folding_flap_mm(NCF, cell.spec.assign)
+
+    def flaps(team_mm, spare_mm):
+        options = [o.model_copy(update={"unheld_flap_mm": spare_mm if o.spare else team_mm}) for o in ply.options]
+        return fold_warnings(plies, [ply.model_copy(update={"options": options})], cell)
+
+    assert flaps(team_mm=long_flap, spare_mm=0.0)                # the plan lays it by a team: it folds
+    assert not flaps(team_mm=0.0, spare_mm=long_flap)            # the spare's flap only when the team is unsafe
+    assert not flaps(team_mm=0.0, spare_mm=0.0)

@@ -15,6 +15,7 @@ from scipy.spatial import Delaunay
 from shapely.geometry import Point, Polygon
 
 from pipeline.artifacts import Curvature, MaterialProps, Mesh, MinRect, PliesArtifact, Ply, Producer, ToolSurface
+from pipeline.cell.model import Cell
 from pipeline.geometry.rectangle import min_area_rectangle
 
 RADIUS = 2200.0
@@ -130,3 +131,9 @@ def make_plies(shapes: list[Polygon], *, tool: str = "cylinder", materials=(NCF,
         producer=Producer(stage="parse"), inputs=[], part="test part", plybook="test.xml",
         materials=list(materials), tool_surface=surface, plies=plies,
     )
+
+
+def with_rules(cell: Cell, **rules) -> Cell:
+    """``cell`` with some of its assignment rules (`AssignSpec` fields) changed."""
+    spec = cell.spec.model_copy(update={"assign": cell.spec.assign.model_copy(update=rules)})
+    return Cell(cell.path, spec, cell.library)

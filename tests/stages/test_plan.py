@@ -240,3 +240,21 @@ def test_a_team_s_second_layout_is_planned_only_when_its_first_is_unsafe():
     unsafe = {("B", "rob1+rob2"): "its robots come within 30 mm"}
     # A keeps its rims along the axis; B, whose first layout is unsafe, its second; C both robots
     assert plan.spare_layouts(instance, unsafe) == {("A", "rob1+rob2:across")}
+
+
+def test_one_robot_s_spare_is_planned_only_when_every_team_layout_is_unsafe():
+    from pipeline.planning.model import Instance, Job, JobOption
+
+    def job(name):
+        team = [JobOption(i, ("rob1", "rob2"), 1, 2, 1) for i in ("rob1+rob2", "rob1+rob2:across")]
+        return Job(name, tuple(team + [JobOption(f"{r}:spare", (r,), 1, 2, 1, spare=True) for r in ("rob1", "rob2")]), ())
+
+    instance = Instance(("rob1", "rob2"), (job("A"), job("B"), job("C")))
+    unsafe = {("B", "rob1+rob2"): "its robots meet", ("C", "rob1+rob2"): "its robots meet",
+              ("C", "rob1+rob2:across"): "its robots meet", ("C", "rob1:spare"): "rob1 hits the mold"}
+    left_out = plan.spare_layouts(instance, unsafe)
+    # A: its first layout, no spare; B: its second layout, no spare; C: the spare that is safe
+    assert left_out == {("A", "rob1+rob2:across"), ("A", "rob1:spare"), ("A", "rob2:spare"),
+                        ("B", "rob1:spare"), ("B", "rob2:spare")}
+    planned = instance.with_conflicts(None, set(unsafe) | left_out)
+    assert [[o.id for o in j.options] for j in planned.jobs] == [["rob1+rob2"], ["rob1+rob2:across"], ["rob2:spare"]]
