@@ -137,12 +137,13 @@ class AssignSpec(Spec):
     )
     spare_overhang_bending_lengths: float = Field(
         3.0, ge=0,
-        description="a ply that only a team takes (too wide for one bar by overhang_bending_lengths) is also offered "
-        "to one robot alone when it fits with this overhang (by Peirce 3c droops about 70°, short of the 77° of a flap that "
-        "folds, fold_flap_bending_lengths): that option is the team's spare, which the plan takes only when every "
-        "team layout of the ply is unsafe (on a narrow ply the two wrists meet). Made the default for every ply, 3 "
-        "put one bar where two had laid plies well on a concave tool, and they folded (README, \"One bar for wider "
-        "plies\"); as a spare it lays plies that a team cannot lay at all. Equal to overhang_bending_lengths: no spare",
+        description="a ply that only a team takes (too wide for one bar by overhang_bending_lengths) is also "
+        "offered to one robot alone when it fits with this overhang (by Peirce 3c droops about 70°, short of the 77° "
+        "of a flap that folds, fold_flap_bending_lengths): that option is the team's spare, which the plan takes "
+        "only when every team layout of the ply is unsafe (on a narrow ply the two wrists meet). Made the size rule "
+        "for every ply, 3 put one bar where two had laid plies well on a concave tool, and they folded (README, "
+        "\"One bar for wider plies\"); as a spare it lays plies that a team cannot lay at all. No more than "
+        "overhang_bending_lengths: no spare",
     )
     fold_flap_bending_lengths: float = Field(
         3.5, gt=0,

@@ -81,8 +81,8 @@ def build_instance(
                 if robot not in robots:
                     robots.append(robot)
             if timer is None:
-                options.append(JobOption(option.id, tuple(option.robots), ABSTRACT["pick"], ABSTRACT["place"], ABSTRACT["return"],
-                                         option.spare))
+                options.append(JobOption(option.id, tuple(option.robots), ABSTRACT["pick"], ABSTRACT["place"],
+                                         ABSTRACT["return"], option.spare))
                 continue
             for grip in option.grips:
                 try:

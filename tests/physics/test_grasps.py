@@ -77,6 +77,6 @@ def test_straight_bars_oblique_on_a_curved_form_tear_the_ply_apart(cell):
     # carries them); the bars across the axis are not pitched apart and carry it
     shape = shapely.affinity.rotate(rectangle(345, 1100, centre=(500, 1000)), 50)
     result = assign(make_plies([shape], tool="cylinder"), cell, rehearse=grasps.rehearse_option).plies[0]
-    assert [o.id for o in result.options] == ["rob1+rob2:across"]
+    assert [o.id for o in result.options if not o.spare] == ["rob1+rob2:across"]   # and one bar as its spare
     assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away (strain") for d in result.dropped)
     assert result.options[0].rehearsal.max_strain < NCF.max_strain
