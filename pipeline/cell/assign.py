@@ -40,10 +40,10 @@ For each ply:
    `LAYOUT_MARGIN`; a layout that leaves a flap unheld which folds when laid, `folds`, only
    when every other one does too, and then the one of the shortest flap), so that the plan can
    take the one whose robots keep their clearance; a ply whose every option (but a spare) leaves
-   such a flap is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout (through its
-   cost) but drops nothing and warns of nothing: on bench_rehearse's plies the coarse model and
-   the full cloth disagree on a fold for about one layout in five, and a wrongly dropped layout
-   sends a ply to a team whose robots may not keep their clearance.
+   such a flap is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout
+   (through its cost) but drops nothing and warns of nothing: on bench_rehearse's plies the
+   coarse model and the full cloth disagree on a fold for about one layout in five, and a wrongly
+   dropped layout sends a ply to a team whose robots may not keep their clearance.
 
 A ply left with no option gets ``infeasible_reason``; when a gripper of the
 library that the cell does not mount could take it, the reason says so. A ply that
@@ -298,7 +298,7 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
         teams, team_faults = team_candidates(form, material, mass_kg, cell, axis_2d, kins, layouts)
         options, team_dropped = offered(teams, rehearsing=True)
         dropped += team_dropped
-        if not singles and cell.spec.assign.spare_overhang_bending_lengths > cell.spec.assign.overhang_bending_lengths:
+        if not singles:   # a spare overhang no wider than the size rule's finds none
             spares, _, spare_options, spare_dropped = alone(spare=True)
             options += spare_options
             dropped = _unique(dropped + spare_dropped)
