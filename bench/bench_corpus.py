@@ -81,8 +81,8 @@ def row_of(point, folder: Path, plies: dict[str, int]) -> dict:
     if point.exit_status == 0 and sim_path.is_file():
         sim = SimulationArtifact.model_validate_json(sim_path.read_bytes())
         row.update(verdict=sim.verdict.status, reasons=[r.kind for r in sim.verdict.reasons],
-                   placement_mean_mm=[p.placement_error_mm.mean for p in sim.plies],
-                   placement_max_mm=[p.placement_error_mm.max for p in sim.plies],
+                   placement_mean_mm=[p.placed.mean for p in sim.plies],
+                   placement_max_mm=[p.placed.max for p in sim.plies],
                    strain=[p.max_strain for p in sim.plies], slide_mm=[p.slide_mm for p in sim.plies],
                    robot_collisions=point.collisions, min_robot_distance_mm=point.min_robot_distance_mm,
                    obstacle_collisions=sum(any(b in ("mold", "table", "floor") for b in c.bodies)

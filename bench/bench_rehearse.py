@@ -69,23 +69,23 @@ def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
         started = time.perf_counter()
         coarse = grasps.rehearse_option(form, option, material, table, cell_)
         seconds = time.perf_counter() - started
-        grippers = [cell_.gripper(g.gripper) for g in option.grips]
+        holding = [cell_.holding_force_N(g) for g in option.grips]
         row = {"part": xml.stem, "ply": form.ply.name, "option": option.id, "layout": option.layout,
                "seconds": seconds, "start": started, "end": started + seconds, "coarse": coarse.model_dump(), "coarse_cost": coarse.cost,
-               "coarse_fault": kind(rehearsal_fault(coarse, material, grippers), coarse)}
+               "coarse_fault": kind(rehearsal_fault(coarse, material, holding), coarse)}
         rows.append(row)
-        checks.append((row, (form, option, material, table, cell_), grippers))
+        checks.append((row, (form, option, material, table, cell_), holding))
         return coarse
 
     checks: list = []
     started = time.perf_counter()
     assign(plies, cell, rehearse=recording)
     print(f"{xml.name}: assigned in {time.perf_counter() - started:.1f} s with {len(rows)} rehearsals")
-    for row, call, grippers in checks if full else ():   # one after the other: the timing above is the coarse one
+    for row, call, holding in checks if full else ():   # one after the other: the timing above is the coarse one
         started = time.perf_counter()
         fine = grasps.rehearse_option(*call, grasps.FULL)
         row.update(full=fine.model_dump(), full_cost=fine.cost, full_seconds=time.perf_counter() - started,
-                   full_fault=kind(rehearsal_fault(fine, call[2], grippers), fine))
+                   full_fault=kind(rehearsal_fault(fine, call[2], holding), fine))
     return rows
 
 

@@ -83,10 +83,13 @@ def main() -> None:
         print(f"{name:10s} {r['process_s']:10.1f} {r['wall_s']:8.1f} {r['cpu_s']:7.1f} {r['process_s'] / r['wall_s']:11.2f} "
               f"{r['peak_mb']:8.0f} {str(r['frames'] or '-'):>7s} {str(round(r['time_lapse'], 1) if r['time_lapse'] else '-'):>6s} "
               f"{r['collisions']:10d} {r['overruns']:8d}")
-    print(f"\n{'ply':10s} {'particles':>9s} {'sag mm':>7s} {'strain':>7s} {'load N':>7s} {'err mean':>8s} {'err max':>8s} breakaway")
+    print(f"\n{'ply':10s} {'particles':>9s} {'sag mm':>7s} {'strain':>7s} {'load N':>7s} {'err mean':>8s} {'err max':>8s} "
+          f"{'stacked':>8s} {'stacked':>8s} breakaway   (err: against Mesh_3D; stacked: on the plies laid under it)")
     for p in runs["no video"]["plies"]:
+        on = p.get("placement_error_on_stack_mm") or p["placement_error_mm"]
         print(f"{p['name']:10s} {p['particles']:9d} {p['max_sag_mm']:7.1f} {p['max_strain']:7.4f} {p['max_gripper_load_N']:7.1f} "
-              f"{p['placement_error_mm']['mean']:8.2f} {p['placement_error_mm']['max']:8.2f} {p['breakaway']}")
+              f"{p['placement_error_mm']['mean']:8.2f} {p['placement_error_mm']['max']:8.2f} {on['mean']:8.2f} {on['max']:8.2f} "
+              f"{p['breakaway']}")
     base = runs["no video"]
     print(f"\ntargets: no video ≥ 2× real time: {base['process_s'] / base['wall_s']:.2f}× "
           f"({'ok' if base['process_s'] / base['wall_s'] >= 2 else 'MISSED'})", end="")

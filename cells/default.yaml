@@ -35,6 +35,11 @@ mold:
   center: [5200, 0, 1000]
   margin_mm: 300
   thickness_mm: 40
+# second_bar: a second snake bar on each robot's tool, on a cross slide beside its SV-2400 (its centre
+# line 150-1100 mm from the first bar's), given 150 mm along the TCP's z and 30 deg of swivel so that
+# it settles onto a curved form: the third grip of a ply whose shape two bars leave a flap of longer
+# than the size rule allows (an L's leg), and one robot's two bars on a ply too wide for one bar
+# (pipeline/cell/model.py SecondBarSpec). Parked above the first bar when not used.
 robots:
   - name: rob1
     urdf: urdf/kr210_linear.urdf
@@ -42,6 +47,7 @@ robots:
     axis: {joint: rail_axis, travel_mm: [0, 7000], velocity_mm_s: 1500, acceleration_mm_s2: 1500}
     tcp_link: tcp
     grippers: [SV-2400]
+    second_bar: {gripper: SV-1800, reach_mm: [150, 1100], stroke_mm: 150, swivel_deg: 30, weight_kg: 25}
     # A1 -90 deg turns the arm towards +y (A1 turns clockwise seen from above)
     home_joints: [-1.5708, -1.5708, 1.5708, 0.0, 1.5708, 1.5708]
   - name: rob2
@@ -50,6 +56,7 @@ robots:
     axis: {joint: rail_axis, travel_mm: [0, 7000], velocity_mm_s: 1500, acceleration_mm_s2: 1500}
     tcp_link: tcp
     grippers: [SV-2400]
+    second_bar: {gripper: SV-1800, reach_mm: [150, 1100], stroke_mm: 150, swivel_deg: 30, weight_kg: 25}
     home_joints: [1.5708, -1.5708, 1.5708, 0.0, 1.5708, -1.5708]
 
 # What the simulation's verdict allows (pipeline/cell/model.py ToleranceSpec; these are its

@@ -293,6 +293,17 @@ class Pose(Strict):
         return value
 
 
+class SecondBar(Strict):
+    """A grip's second bar (`pipeline.cell.model.SecondBarSpec`), parallel to its gripper: where it holds
+    the ply and where that lands; ``offset_tcp_mm`` its centre in the grip's TCP frame as it holds the
+    flat ply on the table (the slide's setting: carried so; on the form it settles within its stroke)."""
+
+    gripper: str
+    grip_point_2d: Vec2 = Field(description="its centre in the ply's flat frame, mm (its axis: the grip's)")
+    drop_point_3d: Vec3 = Field(description="the same material point in the form, part frame, mm")
+    offset_tcp_mm: Vec3 = Field(description="its centre in the TCP frame at the pick, mm")
+
+
 class Grip(Strict):
     robot: str
     gripper: str
@@ -303,6 +314,7 @@ class Grip(Strict):
     drop_tcp: Pose
     pick_joints: Optional[list[float]] = Field(None, description="IK solution at the pick pose: axis (m) then joints (rad)")
     drop_joints: Optional[list[float]] = None
+    second_bar: Optional[SecondBar] = Field(None, description="the robot's second bar, when the layout uses it")
 
 
 class Rehearsal(Strict):
@@ -597,6 +609,13 @@ class PlyOutcome(Strict):
     max_strain: float
     breakaway: bool
     placement_error_mm: PlacementError
+    placement_error_on_stack_mm: Optional[PlacementError] = Field(
+        None, description="the same against where each node belongs on the plies laid under it: its Mesh_3D "
+        "node raised along the form's normal by stack_below_mm and half the ply's thickness (Mesh_3D lies on the "
+        "tool surface); what the verdict judges")
+    stack_below_mm: Optional[list[float]] = Field(
+        None, description="per Mesh_3D node, plies.json's order: the thickness of the plies laid before it whose "
+        "outline on the form holds the node (mm)")
     max_gripper_load_N: Optional[float] = None
     particles: Optional[int] = None
     fibre_deviation_deg: Optional[PlacementError] = Field(
@@ -608,6 +627,11 @@ class PlyOutcome(Strict):
                                         "a settled Mesh_3D node lies than its place (the plies below included)")
     settled_nodes_3d: Optional[list[Vec3]] = Field(
         None, description="settled position of every Mesh_3D node, part frame, mm, in plies.json's order")
+
+    @property
+    def placed(self) -> PlacementError:
+        """The placement error the verdict judges: on the plies laid under it where known, else against Mesh_3D."""
+        return self.placement_error_on_stack_mm or self.placement_error_mm
 
 
 VerdictKind = Literal["lost", "breakaway", "slid", "placement", "fibre", "fold", "collision", "overrun"]
@@ -821,6 +845,6 @@ class SweepArtifact(Artifact):
 
 def worst_outcome(outcomes, metric: Literal["sag", "placement"]) -> Optional[PlyOutcome]:
     """Of ``outcomes`` (PlyOutcome), the one with the largest ``max_sag_mm`` (``"sag"``) or
-    ``placement_error_mm.max`` (``"placement"``); None when there are none."""
-    key = (lambda o: o.max_sag_mm) if metric == "sag" else (lambda o: o.placement_error_mm.max)
+    placement error's max (``"placement"``, `PlyOutcome.placed`); None when there are none."""
+    key = (lambda o: o.max_sag_mm) if metric == "sag" else (lambda o: o.placed.max)
     return max(outcomes, key=key, default=None)

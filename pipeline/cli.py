@@ -218,7 +218,7 @@ def simulate(
     console.print(
         f"simulated {len(result.plies)} plies, {result.process_seconds:.0f} s of process in {result.wall_seconds:.0f} s;"
         f" {len(result.collisions)} collisions; worst placement error "
-        f"{0.0 if worst is None else worst.placement_error_mm.max:.1f} mm"
+        f"{0.0 if worst is None else worst.placed.max:.1f} mm"
     )
     typer.echo(result.verdict.line())
 

@@ -63,7 +63,8 @@ import numpy as np
 
 from pipeline.artifacts import MaterialProps, Option, PliesArtifact, Ply, PlyAssignment, Rehearsal, TablePlacement
 from pipeline.cell import grippers as rules
-from pipeline.cell.candidates import library_gripper_that_takes, single_candidates, team_candidates
+from pipeline.cell.candidates import (library_gripper_that_takes, second_bar_spares, single_candidates, team_candidates,
+                                     with_second_bar)
 from pipeline.cell.form import PlyForm, footprint, table_fault, table_placement
 from pipeline.cell.hold import slide_warnings
 from pipeline.cell.model import Cell, RobotSpec
@@ -117,11 +118,11 @@ def robots_by_side(form: PlyForm, cell: Cell, mold: Mold,
     return near, far
 
 
-def rehearsal_fault(rehearsal: Rehearsal, material: MaterialProps, grippers) -> Optional[str]:
+def rehearsal_fault(rehearsal: Rehearsal, material: MaterialProps, holding_N: list[float]) -> Optional[str]:
     """Why a rehearsed layout does not carry the ply within limits (one phrase), or None: it tears
-    away (strain over the material's ``max_strain``, a load over the weakest of ``grippers``'
-    ``holding_force_N``)."""
-    weakest = min(g.holding_force_N for g in grippers)
+    away (strain over the material's ``max_strain``, a load over the weakest of its grips'
+    ``holding_N``, `Cell.holding_force_N`)."""
+    weakest = min(holding_N)
     if rehearsal.max_strain > material.max_strain:
         return f"it tears away (strain {rehearsal.max_strain:.2%}, the material holds {material.max_strain:.2%})"
     if rehearsal.max_load_N > weakest:
@@ -131,9 +132,11 @@ def rehearsal_fault(rehearsal: Rehearsal, material: MaterialProps, grippers) -> 
 
 def _layout_key(option: Option) -> tuple:
     """What makes two options the same layout for the cloth: each grip's gripper, centre and axis
-    (either way along it: the bar is symmetric), whichever robot holds it."""
+    (either way along it: the bar is symmetric) and its second bar's centre, whichever robot holds it."""
     return tuple(sorted((g.gripper, *np.round(g.grip_point_2d, 3),
-                         *np.round(np.abs(g.grip_axis_2d or (1.0, 0.0)), 6)) for g in option.grips))
+                         *np.round(np.abs(g.grip_axis_2d or (1.0, 0.0)), 6),
+                         *(() if g.second_bar is None else np.round(g.second_bar.grip_point_2d, 3)))
+                        for g in option.grips))
 
 
 LAYOUT_MARGIN = 20.0
@@ -144,11 +147,18 @@ rims along the mold axis first, where the two wrists keep apart best), and the c
 smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
-def ranked(options: list[Option], folding: Callable[[Option], bool]) -> list[Option]:
+def has_second_bar(option: Option) -> bool:
+    return any(g.second_bar is not None for g in option.grips)
+
+
+def ranked(options: list[Option], folding: Callable[[Option], bool],
+           overhanging: Callable[[Option], bool] = lambda option: False) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
-    one folds, the one of the shortest unheld flap; the group's other layouts after it, in their order."""
+    one folds, the one of the shortest unheld flap; where a robot's second bar keeps a layout's flap
+    within the size rule's overhang, the layouts not ``overhanging`` it only (the second bar is there
+    for the flap the others leave); the group's other layouts after it, in their order."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 
@@ -160,12 +170,21 @@ def ranked(options: list[Option], folding: Callable[[Option], bool]) -> list[Opt
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
         # cost, whose folds flip with a small move of a bar)
         choice = [o for o in group if not folding(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
+        within = [o for o in choice if not overhanging(o)]
+        if any(has_second_bar(o) for o in within):
+            choice = within
         best = choice[0]
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
         out += [best] + [o for o in group if o is not best]
     return out
+
+
+def overhangs(option: Option, material: MaterialProps, cell: Cell) -> bool:
+    """Whether ``option``'s layout leaves a flap unheld longer than the size rule's overhang (`rules.allowed_overhang_mm`)."""
+    flap = option.unheld_flap_mm
+    return flap is not None and flap > rules.allowed_overhang_mm(material, cell.spec.assign)
 
 
 def folds(option: Option, material: MaterialProps, cell: Cell) -> bool:
@@ -199,9 +218,12 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     whose layout fails (`rehearsal_fault`) dropped with the reason; the others kept, every layout of
     the same robots, the best first (`ranked`): the plan may need the one whose robots keep their
     clearance. A layout the cloth cannot rehearse (``rehearse`` raises ValueError) is kept without
-    figures and ranks last. Without ``rehearse``: the options as they are."""
+    figures and ranks last. Without ``rehearse``: every option kept, ranked by their flaps alone."""
+    def rank(options: list[Option]) -> list[Option]:
+        return ranked(options, lambda option: folds(option, material, cell), lambda option: overhangs(option, material, cell))
+
     if rehearse is None:
-        return options, []
+        return rank(options), []
     layouts: dict[tuple, Option] = {}
     for option in options:
         layouts.setdefault(_layout_key(option), option)
@@ -222,12 +244,12 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
             kept.append(option)
             continue
         option.rehearsal = found
-        fault = rehearsal_fault(option.rehearsal, material, [cell.gripper(g.gripper) for g in option.grips])
+        fault = rehearsal_fault(option.rehearsal, material, [cell.holding_force_N(g) for g in option.grips])
         if fault is None:
             kept.append(option)
         else:
             dropped.append(f"{option.id} ({option.layout}): {fault}")
-    return ranked(kept, lambda option: folds(option, material, cell)), dropped
+    return rank(kept), dropped
 
 
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
@@ -268,7 +290,13 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     rehearsal_dropped: set[str] = set()
 
     def offered(candidates, rehearsing=False):
-        options, dropped = reachable(candidates)
+        """The candidates' options, and the same layouts with a second bar where theirs leave a flap
+        longer than the size rule allows (`with_second_bar`): rehearsed with ``rehearsing``, or when a
+        team's second bar is among them (one robot's two bars are one rigid tool: they cannot pull its
+        ply apart, and carry only its weight)."""
+        seconds = [found for c in candidates if (found := with_second_bar(form, c, material, cell)) is not None]
+        options, dropped = reachable(candidates + seconds)
+        rehearsing = rehearsing or any(len(c.robots) > 1 for c in seconds)
         options, failed = rehearsed(options, rehearse if rehearsing else None, form, material, table, cell)
         rehearsal_dropped.update(failed)
         return options, dropped + failed
@@ -300,8 +328,11 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
         dropped += team_dropped
         if not singles:   # a spare overhang no wider than the size rule's finds none
             spares, _, spare_options, spare_dropped = alone(spare=True)
-            options += spare_options
-            dropped = _unique(dropped + spare_dropped)
+            two_bars, _ = second_bar_spares(form, near + far, material, mass_kg, cell)
+            two_bar_options, two_bar_dropped = offered(two_bars)
+            spares += two_bars
+            options += two_bar_options + spare_options   # both rims held before one bar with 3c beside it
+            dropped = _unique(dropped + spare_dropped + two_bar_dropped)
     if not singles and not teams and not spares:
         parts = [f"alone: {'; '.join(_unique(single_faults))}"]
         if len(cell.spec.robots) >= 2:

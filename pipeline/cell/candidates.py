@@ -20,8 +20,11 @@ rules that make or refuse one (the gripper rules themselves are in ``pipeline.ce
   among equals; at least ``min_coverage`` of the footprint between the first and last point
   along it where it meets the ply must lie on the ply (snake segments beyond those points are
   switched off), else the candidate is refused (:func:`coverage_fault`).
-* The longest flap the grips leave unheld (:func:`unheld_flap_mm`), and whether a gripper of the
-  library that the cell does not mount would take the ply (:func:`library_gripper_that_takes`).
+* The longest flap the grips leave unheld (:func:`unheld_flap_mm`); where that flap is longer than
+  the size rule allows (an L's leg), the same layout with a robot's second bar on it
+  (:func:`with_second_bar`, the third grip), and one robot's two bars on a ply a team cannot
+  take (:func:`second_bar_spares`); and whether a gripper of the library that the cell does not mount would take the ply
+  (:func:`library_gripper_that_takes`).
 
 Hands on: candidates (or the faults, one phrase each) to the assignment (``pipeline.cell.assign``),
 which turns them into options with poses (``pipeline.cell.poses``). Flat lengths mm.
@@ -61,12 +64,36 @@ SPARE_LAYOUT = "one bar along the long side, the team's spare"
 """A single robot's bar on a ply that only a team takes within the size rule, under the spare's wider
 overhang (`AssignSpec.spare_overhang_bending_lengths`); its option id is ``<robot>:spare``."""
 SPARE_TAG = "spare"
+SECOND_SPARE_LAYOUT = "one robot's bar and its second bar on the two long rims, the team's spare"
+"""One robot's bar on a long rim and its second bar on the other (`second_bar_spares`); its option id
+is ``<robot>:spare+second``."""
+SECOND_BAR_TAG = "second"
+"""A layout with a robot's second bar (`with_second_bar`) has the id of the layout it adds the bar to,
+tagged ``second``: ``rob1+rob2:second``, ``rob1+rob2:across+second``, ``rob1:second``."""
+SECOND_BAR_COARSE_MM, SECOND_BAR_STEP_MM = 100.0, 25.0
+"""The second bar's distance from its robot's first bar is sought in steps of the first, then of the
+second within one coarse step of the best."""
+SECOND_BAR_PARTNER_MM = 300.0
+"""A second bar's centre line at least this far from another robot's bar (flat): that robot's wrist sits
+above its bar (the wrist housing about 150 mm in radius, half the second bar's width and the cell's
+50 mm clearance beside it); the plan's conflict measurement does not measure a team's own second bar
+against its other robot (`pipeline.physics.clearance.ConflictTimer._box`)."""
+
+
+@dataclass(frozen=True)
+class SecondGrip:
+    """A robot's second bar in a layout: the index of the grip (the robot) whose tool carries it, the
+    bar, and its centre (2,) in the flat frame, mm; its axis is that grip's."""
+
+    holder: int
+    gripper: GripperSpec
+    centre: np.ndarray
 
 
 @dataclass
 class Candidate:
     """An option before poses: robots with their grippers, grip centres (2,) and unit axes (2,) (flat, mm),
-    and the layout's name (`TEAM_LAYOUTS`, `SINGLE_LAYOUT`)."""
+    the layout's name (`TEAM_LAYOUTS`, `SINGLE_LAYOUT`) and a robot's second bar, if it uses one."""
 
     robots: list[str]
     grippers: list[GripperSpec]
@@ -75,6 +102,7 @@ class Candidate:
     spacing_mm: Optional[float] = None
     layout: str = SINGLE_LAYOUT
     tag: str = ""
+    second: Optional[SecondGrip] = None
 
     @property
     def id(self) -> str:
@@ -84,7 +112,14 @@ class Candidate:
     @property
     def spare(self) -> bool:
         """Whether it is a team's spare (`SPARE_LAYOUT`): for when every team layout is unsafe."""
-        return self.tag == SPARE_TAG
+        return self.tag.split("+")[0] == SPARE_TAG
+
+    def footprints(self) -> list[tuple[np.ndarray, np.ndarray, GripperSpec]]:
+        """(centre (2,), axis (2,), gripper) of every bar on the ply, the second bar last."""
+        bars = list(zip(self.centres, self.axes, self.grippers))
+        if self.second is not None:
+            bars.append((self.second.centre, self.axes[self.second.holder], self.second.gripper))
+        return bars
 
 
 # --------------------------------------------------------------------------- grips on material
@@ -152,8 +187,7 @@ def unheld_flap_mm(form: PlyForm, cand: Candidate) -> float:
     cantilever that ``grippers.size_fault``'s bending-length rule bounds for rectangles, but a
     ply's shape (an L's leg) may still leave a longer one."""
     held = shapely.union_all([
-        footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon)
-        for c, a, g in zip(cand.centres, cand.axes, cand.grippers)
+        footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon) for c, a, g in cand.footprints()
     ]).convex_hull
     outline = shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
     return float(shapely.distance(outline, held).max())
@@ -304,14 +338,9 @@ def team_candidate(
         kappa = form.curvatures(nominal, along)
         if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then
             along, nominal = direction, form.rect_center + sign * (0.5 * span - edge) * sideways
-        for reach in (inset, 0.35 - inset):
-            inward = np.linspace(0.0, -sign * reach * span, 3 if reach == inset else 8)
-            centre, coverage = place_on_material(form, nominal, along, g, length, inward, cell.spec.assign.min_coverage)
-            fault = coverage_fault(g, coverage, cell)
-            if fault is None:
-                break
-        if fault:
-            return fault
+        centre = on_the_rim(form, nominal, along, g, length, span, sign, cell)
+        if isinstance(centre, str):
+            return centre
         centres.append(centre)
         axes.append(along.copy())
     form.prefetch(centres)
@@ -325,6 +354,21 @@ def team_candidate(
     spacing = float(np.linalg.norm(centres[0] - centres[1]))  # between the grip lines, before the stagger
     form.prefetch(staggered)
     return Candidate([a, b], list(gs), staggered, axes, spacing, TEAM_LAYOUTS[across], ACROSS_TAG if across else "")
+
+
+def on_the_rim(form: PlyForm, nominal: np.ndarray, along: np.ndarray, g: GripperSpec, length: float, span: float,
+               sign: float, cell: Cell) -> np.ndarray | str:
+    """A bar's centre (2,) on material near ``nominal`` on the rim on side ``sign`` of a span ``span``
+    (`place_on_material` along ``along`` over ``length``): moved inward up to one ``rim_inset``, then,
+    if still off material, up to 35 % of the span; or the coverage fault."""
+    inset = cell.spec.assign.rim_inset
+    for reach in (inset, 0.35 - inset):
+        inward = np.linspace(0.0, -sign * reach * span, 3 if reach == inset else 8)
+        centre, coverage = place_on_material(form, nominal, along, g, length, inward, cell.spec.assign.min_coverage)
+        fault = coverage_fault(g, coverage, cell)
+        if fault is None:
+            return centre
+    return fault
 
 
 def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs: list[GripperSpec],
@@ -386,6 +430,132 @@ def team_candidates(form: PlyForm, material: MaterialProps, mass_kg: float, cell
                 candidates.append(found)
             else:
                 faults.append(prefix + found)
+    return candidates, faults
+
+
+# --------------------------------------------------------------------------- a second bar
+
+
+def second_bar_fault(form: PlyForm, g: GripperSpec, centre: np.ndarray, axis: np.ndarray, length_mm: float,
+                     material: MaterialProps, cell: Cell) -> Optional[str]:
+    """Why the bar ``g`` cannot hold the ply as a second bar along ``axis`` at ``centre`` (material,
+    curvature there over ``length_mm``), or None. No size rule: it holds a part of the ply, and what it
+    leaves unheld is `unheld_flap_mm`'s to say."""
+    return (
+        rules.material_fault(g, material)
+        or rules.curvature_fault(g, *form.curvatures(centre, axis), min(length_mm, g.length_mm), cell.spec.assign)
+    )
+
+
+def with_second_bar(form: PlyForm, cand: Candidate, material: MaterialProps, cell: Cell) -> Optional[Candidate]:
+    """``cand`` with one of its robots' second bar (`pipeline.cell.model.SecondBarSpec`) where its grips
+    leave a flap unheld longer than the size rule's overhang (`unheld_flap_mm` over
+    `rules.allowed_overhang_mm`): an L's leg beyond a team's bars, a trapezoid's corner. None when they
+    leave none, or when no second bar shortens it by a bending length.
+
+    For each grip whose robot has a second bar, each side of it and each distance within the slide's
+    ``reach_mm`` (every `SECOND_BAR_COARSE_MM`, then every `SECOND_BAR_STEP_MM` near the best): the bar parallel to the grip's, moved along it onto the
+    most material (`place_on_material`), on material (`coverage_fault`), at least
+    `SECOND_BAR_PARTNER_MM` from every other grip's line, within the bar rules (`second_bar_fault`,
+    at the grip: the form is single-curved); distances beyond the ply are not tried. Of those, the one that leaves the shortest flap (to 5 mm), the nearest its
+    first bar among equals. Whether the second bar settles onto the form within its stroke and swivel
+    is for the poses (`pipeline.cell.poses`) to say."""
+    flap = unheld_flap_mm(form, cand)
+    if cand.second is not None or flap <= rules.allowed_overhang_mm(material, cell.spec.assign):
+        return None
+    held = shapely.union_all([footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon)
+                              for c, a, g in cand.footprints()])
+    outline = shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
+    coords = np.asarray(form.polygon.exterior.coords)
+    best = None
+    for k, robot in enumerate(cand.robots):
+        spec = cell.robot(robot).second_bar
+        if spec is None:
+            continue
+        g = cell.gripper(spec.gripper)
+        axis = cand.axes[k]
+        normal = np.array([-axis[1], axis[0]])
+        others = [(c, a) for i, (c, a) in enumerate(zip(cand.centres, cand.axes)) if i != k]
+        extent = float(np.ptp(coords @ axis))
+        if second_bar_fault(form, g, cand.centres[k], axis, extent, material, cell):   # one curvature: a single-curved form
+            continue
+        across = (coords - cand.centres[k]) @ normal
+
+        def trial(distance: float, side: float):
+            """(key, candidate) of the second bar ``distance`` to ``side`` of grip k, or None."""
+            centre, coverage = place_on_material(form, cand.centres[k] + side * distance * normal, axis, g, extent,
+                                                 np.zeros(1))
+            if coverage_fault(g, coverage, cell) or any(
+                    abs(float((centre - c) @ np.array([-a[1], a[0]]))) < SECOND_BAR_PARTNER_MM for c, a in others):
+                return None
+            bar = footprint(centre, axis, g.length_mm, g.width_mm).intersection(form.polygon)
+            left = float(shapely.distance(outline, shapely.union(held, bar).convex_hull).max())   # `unheld_flap_mm`
+            return (round(left / 5.0), distance), Candidate(cand.robots, cand.grippers, cand.centres, cand.axes,
+                                                            cand.spacing_mm, cand.layout, cand.tag, SecondGrip(k, g, centre))
+
+        for side in (1.0, -1.0):
+            reach = min(spec.reach_mm[1], float((side * across).max()))   # beyond the ply it holds nothing
+            coarse = [t for d in np.arange(spec.reach_mm[0], reach + 1e-9, SECOND_BAR_COARSE_MM)
+                      if (t := trial(float(d), side)) is not None]
+            if not coarse:
+                continue
+            near = min(coarse, key=lambda t: t[0])[0][1]       # then every SECOND_BAR_STEP_MM around the best
+            fine = [t for d in np.arange(max(spec.reach_mm[0], near - SECOND_BAR_COARSE_MM),
+                                         min(reach, near + SECOND_BAR_COARSE_MM) + 1e-9, SECOND_BAR_STEP_MM)
+                    if (t := trial(float(d), side)) is not None]
+            found = min(coarse + fine, key=lambda t: t[0])
+            if best is None or found[0] < best[0]:
+                best = found
+    if best is None or 5.0 * best[0][0] > flap - rules.bending_length_mm(material):
+        return None
+    found = best[1]
+    found.tag = f"{cand.tag}+{SECOND_BAR_TAG}" if cand.tag else SECOND_BAR_TAG
+    found.layout = f"{cand.layout}, a second bar on {cand.robots[found.second.holder]}"
+    return found
+
+
+def second_bar_spares(form: PlyForm, robots: list[RobotSpec], material: MaterialProps, mass_kg: float,
+                      cell: Cell) -> tuple[list[Candidate], list[str]]:
+    """(candidates, faults): for each of ``robots`` with a second bar, the ply held by that robot alone
+    with both its bars, one on each long rim of the minimum rectangle (`SECOND_SPARE_LAYOUT`, a
+    team's spare, for a ply too wide for one bar whose team's wrists meet over it): its first mounted
+    gripper that may hold a rim (material, size along it, curvature) with the second bar within the
+    weight rule, along the rim (`rim_line`) where it leaves the overhang the size rule allows beyond
+    it, and the second bar where `with_second_bar` puts it, if the two leave no longer flap than
+    that overhang; the first rim where they do."""
+    candidates, faults = [], []
+    spec = cell.spec.assign
+    overhang = rules.allowed_overhang_mm(material, spec)
+    kappa = form.curvatures(form.rect_center, form.long_dir)
+    for robot in robots:
+        if robot.second_bar is None:
+            continue
+        second = cell.gripper(robot.second_bar.gripper)
+        for name in robot.grippers:
+            g = cell.gripper(name)
+            fault = (rules.material_fault(g, material) or rules.size_fault(g, form.rect_long, None, material, spec)
+                     or rules.weight_fault([g, second], mass_kg, spec)
+                     or rules.curvature_fault(g, *kappa, form.rect_long, spec))
+            if fault:
+                faults.append(fault)
+                continue
+            edge = float(np.clip(spec.rim_inset * form.rect_short, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))
+            found = []
+            for sign in (-1.0, 1.0):
+                along, nominal = rim_line(form, form.long_dir, sign, form.rect_short, edge, g.length_mm)
+                centre = on_the_rim(form, nominal, along, g, form.rect_long, form.rect_short, sign, cell)
+                if isinstance(centre, str):
+                    continue
+                base = Candidate([robot.name], [g], [centre], [along.copy()], tag=SPARE_TAG)
+                held = with_second_bar(form, base, material, cell)
+                if held is not None and unheld_flap_mm(form, held) <= overhang:
+                    held.layout = SECOND_SPARE_LAYOUT
+                    found.append(held)
+                    break
+            if found:
+                candidates.append(found[0])
+                break
+            faults.append(f"{name} and its second bar {second.name}: no rim of the ply where both hold it")
     return candidates, faults
 
 

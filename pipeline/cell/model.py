@@ -112,6 +112,26 @@ class AxisSpec(Spec):
     acceleration_mm_s2: float = Field(gt=0)
 
 
+class SecondBarSpec(Spec):
+    """A second gripper on a robot's tool: a bar of the library parallel to its first one, on a cross
+    slide (a third grip for a ply whose shape two bars do not hold, an L's leg: `pipeline.cell.candidates`).
+    It slides out over the ply when the pick's descent begins and back in above the first bar when the ply
+    is released; a guided stroke along the TCP's z and a swivel about its own axis let it settle onto a
+    curved form beside the first bar."""
+
+    gripper: str = Field(description="the second bar (a name in the library)")
+    reach_mm: Vec2 = Field((150.0, 1100.0), description="[min, max] distance of its centre line from the first bar's, flat")
+    stroke_mm: float = Field(150.0, ge=0, description="how far it gives along the TCP's z either way, from the first bar's plane")
+    swivel_deg: float = Field(30.0, ge=0, description="how far it tilts about its own axis from the first bar")
+    weight_kg: float = Field(25.0, ge=0, description="the slide, its stroke and swivel, without the bar")
+
+    @model_validator(mode="after")
+    def _reach(self):
+        if not 0 < self.reach_mm[0] <= self.reach_mm[1]:
+            raise ValueError("reach_mm must be [min, max] with 0 < min <= max")
+        return self
+
+
 class RobotSpec(Spec):
     name: str
     urdf: str = Field(description="path to the URDF, relative to the cell file")
@@ -120,6 +140,7 @@ class RobotSpec(Spec):
     tcp_link: str = Field(description="URDF link at the gripper flange / tool centre point")
     grippers: list[str] = Field(min_length=1, description="grippers mounted on this robot (names in the library)")
     home_joints: Optional[list[float]] = Field(None, description="arm joints (rad) at rest, for IK warm starts")
+    second_bar: Optional[SecondBarSpec] = Field(None, description="a second bar on the robot's tool (SecondBarSpec)")
 
 
 class AssignSpec(Spec):
@@ -267,6 +288,14 @@ class Cell:
         """The gripper ``name`` of the library; NotInCell naming it and the library file when absent."""
         return self.library.get(name, file=self.resolve(self.spec.gripper_library))
 
+    def holding_force_N(self, grip) -> float:
+        """What a grip (an artifact's `Grip`) holds before it lets go: its gripper's ``holding_force_N``,
+        and its second bar's when it has one."""
+        held = self.gripper(grip.gripper).holding_force_N
+        if grip.second_bar is not None:
+            held += self.gripper(grip.second_bar.gripper).holding_force_N
+        return held
+
     def files(self) -> list[Path]:
         """Every file the cell is made of (for input hashes)."""
         paths = [self.path, self.resolve(self.spec.gripper_library)]
@@ -309,6 +338,9 @@ def load_cell(path: Optional[Path] = None) -> Cell:
         for gripper in robot.grippers:
             if gripper not in known:
                 raise BadInput(f"field robots.{index}.grippers: {gripper!r} is not in {spec.gripper_library}", file=path)
+        if robot.second_bar is not None and robot.second_bar.gripper not in known:
+            raise BadInput(f"field robots.{index}.second_bar.gripper: {robot.second_bar.gripper!r} is not in "
+                           f"{spec.gripper_library}", file=path)
         if not (path.parent / robot.urdf).is_file():
             raise BadInput(f"field robots.{index}.urdf: {robot.urdf} not found", file=path)
     return Cell(path, spec, library)

@@ -286,14 +286,27 @@ def parked(kin: RobotKinematics, axis_m: float, towards_x: float = 1.0) -> np.nd
     return best
 
 
-def hang_m(nodes_2d_mm: np.ndarray, grips, lengths_mm) -> float:
+def held_bars(grips, cell: Cell) -> list[tuple]:
+    """(centre (2,), axis (2,), length mm) in the flat frame of every bar of ``grips`` (artifacts'
+    `Grip`): each grip's gripper, and its second bar where it has one."""
+    bars = []
+    for grip in grips:
+        axis = grip.grip_axis_2d or [1.0, 0.0]
+        bars.append((grip.grip_point_2d, axis, cell.gripper(grip.gripper).length_mm))
+        if grip.second_bar is not None:
+            bars.append((grip.second_bar.grip_point_2d, axis, cell.gripper(grip.second_bar.gripper).length_mm))
+    return bars
+
+
+def hang_m(nodes_2d_mm: np.ndarray, bars) -> float:
     """How far below its grippers a held ply can hang at most (m): the largest flat distance from
-    any node (n, 2) mm to the nearest gripper bar (a segment of its length along ``grip_axis_2d``)."""
+    any node (n, 2) mm to the nearest of the ``bars`` (each (centre (2,), axis (2,), length mm) in the
+    flat frame, `held_bars`: a segment of its length along its axis)."""
     nearest = np.full(len(nodes_2d_mm), np.inf)
-    for grip, length in zip(grips, lengths_mm):
-        c = np.asarray(grip.grip_point_2d, float)
-        a = np.asarray(grip.grip_axis_2d or [1.0, 0.0], float)
-        a /= np.linalg.norm(a)
+    for centre, axis, length in bars:
+        c = np.asarray(centre, float)
+        a = np.asarray(axis, float)
+        a = a / np.linalg.norm(a)
         d = nodes_2d_mm - c
         along = np.clip(d @ a, -0.5 * length, 0.5 * length)
         nearest = np.minimum(nearest, np.linalg.norm(d - along[:, None] * a, axis=1))
@@ -559,8 +572,7 @@ class ActionMotions:
         robots = list(robots)
         pre = self._arrival(X_CT_drop)
         lifted = self._backed_off({r: grip_pose(grips[r], "pick") for r in robots})
-        hang = hang_m(np.asarray(nodes_2d_mm, float), [grips[r] for r in robots],
-                      [self.cell.gripper(grips[r].gripper).length_mm for r in robots])
+        hang = hang_m(np.asarray(nodes_2d_mm, float), held_bars([grips[r] for r in robots], self.cell))
         return max([pre[r][2, 3] for r in robots] + [lifted[r][2, 3] for r in robots]
                    + [self.obstacle_top_m + hang + TRAVEL_CLEARANCE_M])
 

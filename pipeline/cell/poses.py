@@ -10,7 +10,8 @@ form through the Mesh_2D → Mesh_3D map (``PlyForm``), both on the fabric's top
 points into the material (against the surface normal), its x along the gripper (the drop axis:
 the flat axis through the map's Jacobian). Each must be reached, together with its approach pose
 ``approach_mm`` back along the TCP's −z, by ``RobotKinematics.ik``; the bar is symmetric, so the
-grip turned by 180° about z is tried too. Hands on: the options and the dropped reasons to the
+grip turned by 180° about z is tried too. A robot's second bar (:func:`second_bar`) must settle onto
+its place within its stroke and swivel. Hands on: the options and the dropped reasons to the
 assignment (``pipeline.cell.assign``). Poses: ``X_CT`` (4, 4), the TCP T in the cell C; mm in
 the artifacts, m for the kinematics.
 """
@@ -21,9 +22,10 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from pipeline.artifacts import Grip, Option, Pose, TablePlacement
-from pipeline.cell.candidates import Candidate, unheld_flap_mm
+from pipeline.artifacts import Grip, Option, Pose, SecondBar, TablePlacement
+from pipeline.cell.candidates import Candidate, SecondGrip, unheld_flap_mm
 from pipeline.cell.form import PlyForm
+from pipeline.cell.model import SecondBarSpec
 from pipeline.cell.robot import PoseError, RobotKinematics
 from pipeline.geometry.pose import apply, pose, pose_m_from_mm, unit
 
@@ -100,12 +102,34 @@ def _artifact_pose(X_CT_mm: np.ndarray) -> Pose:
     return Pose(position=X_CT_mm[:3, 3].tolist(), rotation=X_CT_mm[:3, :3].tolist())
 
 
+def second_bar(form: PlyForm, table: TablePlacement, second: SecondGrip, poses: GripPoses, axis_2d: np.ndarray,
+               thickness_mm: float, spec: SecondBarSpec) -> SecondBar | str:
+    """The `SecondBar` of a grip whose TCP poses are ``poses`` (along ``axis_2d``), or why it cannot
+    settle onto its place: its slide holds it where it lies beside the TCP on the table, and at the drop
+    its place must lie within the spec's ``stroke_mm`` of that along the TCP's z and its normal within
+    ``swivel_deg`` of the TCP's."""
+    at = grip_poses(form, table, second.centre, axis_2d, thickness_mm)
+    X_pick, X_drop = poses.X_CT_pick_mm, poses.X_CT_drop_mm
+    offset = (at.X_CT_pick_mm[:3, 3] - X_pick[:3, 3]) @ X_pick[:3, :3]
+    dropped = (at.X_CT_drop_mm[:3, 3] - X_drop[:3, 3]) @ X_drop[:3, :3]
+    give = float(dropped[2] - offset[2])
+    if abs(give) > spec.stroke_mm:
+        return (f"its second bar {second.gripper.name} would have to give {abs(give):.0f} mm along the TCP's z to "
+                f"reach the form, more than its {spec.stroke_mm:g} mm stroke")
+    tilt = float(np.degrees(np.arccos(np.clip(at.X_CT_drop_mm[:3, 2] @ X_drop[:3, 2], -1.0, 1.0))))
+    if tilt > spec.swivel_deg:
+        return (f"its second bar {second.gripper.name} would have to tilt {tilt:.0f}° to lie on the form, more than "
+                f"its {spec.swivel_deg:g}° swivel")
+    return SecondBar(gripper=second.gripper.name, grip_point_2d=[float(v) for v in second.centre],
+                     drop_point_3d=[float(v) for v in at.p_PD_mm], offset_tcp_mm=[float(v) for v in offset])
+
+
 def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: float,
            kins: dict[str, RobotKinematics], approach_m: float) -> Option | str:
     """The Option of ``cand`` with poses and joints, or the reason a robot does not reach it."""
     grips = []
     form.prefetch(cand.centres)
-    for robot, g, centre, axis in zip(cand.robots, cand.grippers, cand.centres, cand.axes):
+    for k, (robot, g, centre, axis) in enumerate(zip(cand.robots, cand.grippers, cand.centres, cand.axes)):
         kin = kins[robot]
         first_miss = None
         # the bar is symmetric: the grip turned by 180° about z is the same grip; try first the
@@ -122,6 +146,11 @@ def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: 
             first_miss = first_miss or miss
         if joints is None:
             return unreachable(robot, first_miss)
+        second = None
+        if cand.second is not None and cand.second.holder == k:
+            second = second_bar(form, table, cand.second, poses, variant, thickness_mm, kin.spec.second_bar)
+            if isinstance(second, str):
+                return f"{robot}: {second}"
         grips.append(
             Grip(
                 robot=robot,
@@ -133,6 +162,7 @@ def option(form: PlyForm, cand: Candidate, table: TablePlacement, thickness_mm: 
                 drop_tcp=_artifact_pose(poses.X_CT_drop_mm),
                 pick_joints=joints[0].tolist(),
                 drop_joints=joints[1].tolist(),
+                second_bar=second,
             )
         )
     return Option(id=cand.id, robots=cand.robots, grips=grips, spacing_mm=cand.spacing_mm,

@@ -38,13 +38,13 @@ from scipy.spatial.transform import Rotation
 from pipeline.artifacts import AssignmentArtifact, PliesArtifact
 from pipeline.cell.model import Cell
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import ActionMotions, MotionError, grip_pose, hang_m, obstacle_top_m
+from pipeline.cell.motion import ActionMotions, MotionError, grip_pose, hang_m, held_bars, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.geometry.pose import apply
 from pipeline.physics.bullet import pybullet
-from pipeline.physics.scene import PENETRATION_M, Scene, mold_solid_m
+from pipeline.physics.scene import PENETRATION_M, Scene, mold_solid_m, second_bar_shapes
 from pipeline.planning.conflicts import PIECES, Clash, Conflicts, WaitClash, WaitPair
-from pipeline.planning.model import Instance, JobOption
+from pipeline.planning.model import Instance, JobOption, spare_layouts
 
 SAMPLE_DT_S = 0.05
 """Seconds between the samples of a motion."""
@@ -272,7 +272,10 @@ class ConflictTimer:
 
     def _box(self, job: str, grips: dict, robots: tuple[str, ...]) -> int:
         """The held ply's box, fixed to the first robot's TCP: the flat ply where it lies on the
-        table in that TCP's frame, from 20 mm above the grip plane down by how far it can hang."""
+        table in that TCP's frame, from 20 mm above the grip plane down by how far it can hang, and
+        the robots' second bars out on their slides (`second_bar_shapes`; out while the ply is held),
+        up by their stroke. A team's own second bar is not measured against its other robot: the assignment keeps
+        it the slide's least reach from the other robot's bar (`pipeline.cell.candidates.with_second_bar`)."""
         ply = self.plies[job]
         assigned = self.assignment.ply(job)
         first = grips[robots[0]]
@@ -283,9 +286,19 @@ class ConflictTimer:
             flat = np.asarray(ply.contour_2d, float) - np.asarray(first.grip_point_2d, float)
             points_C = apply(X_CT, np.column_stack([flat / 1000.0, np.zeros(len(flat))]))
         local = apply(np.linalg.inv(X_CT), points_C)
-        lengths = [self.cell.gripper(grips[r].gripper).length_mm for r in robots]
-        hang = hang_m(np.asarray(ply.mesh.nodes_2d, float), [grips[r] for r in robots], lengths)
+        hang = hang_m(np.asarray(ply.mesh.nodes_2d, float), held_bars([grips[r] for r in robots], self.cell))
         lo = local.min(axis=0) - np.array([0.0, 0.0, 0.02])
+        seconds = [r for r in robots if grips[r].second_bar is not None]
+        for r in seconds:   # a second bar out on its slide while the ply is held: the box holds it too
+            bar = self.cell.gripper(grips[r].second_bar.gripper)
+            X_CS = grip_pose(grips[r], "pick")
+            for centre, half in second_bar_shapes(np.asarray(grips[r].second_bar.offset_tcp_mm) / 1000.0,
+                                                  bar.length_mm / 1000.0, bar.width_mm / 1000.0):
+                corners = centre + half * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+                local = np.vstack([local, apply(np.linalg.inv(X_CT) @ X_CS, corners)])
+        if seconds:   # ... and as high as its stroke may lift it on the way to the form
+            lo = np.minimum(lo, local.min(axis=0))
+            lo[2] -= max(self.cell.robot(r).second_bar.stroke_mm for r in seconds) / 1000.0
         hi = local.max(axis=0)
         hi[2] = max(hi[2], lo[2]) + hang  # the TCP's z points into the ply: down at the pick
         X_TB = np.eye(4)
@@ -561,7 +574,10 @@ class ConflictTimer:
                         break
                 if (job, option.id) in unsafe:
                     break
-        entries = [e for e in entries if (e[0], e[1].id) not in unsafe]
+        # the options the plan leaves out as long as an earlier one of the same robots is safe (a
+        # team's later layouts, the spares: `spare_layouts`) meet nothing it plans: not measured
+        left_out = spare_layouts(self.instance, unsafe)
+        entries = [e for e in entries if (e[0], e[1].id) not in unsafe and (e[0], e[1].id) not in left_out]
         clashes, wait_clashes, wait_pairs = [], [], []
         pairs = 0
         total = len(entries) * (len(entries) - 1) // 2

@@ -52,7 +52,7 @@ from pipeline.cell.motion import carry_spacing_mm, hang_m
 from pipeline.geometry.pose import apply, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
-from pipeline.physics.fabric import Cloth, FabricMaterial
+from pipeline.physics.fabric import Cloth, FabricMaterial, under_footprint
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,13 @@ class HeldBar:
     deformable: bool = True
     pick_R_C: Optional[tuple[tuple[float, float, float], ...]] = None
     drop_R_C: Optional[tuple[tuple[float, float, float], ...]] = None
+    second: Optional[tuple[tuple[float, float], float, float]] = None
+
+    @property
+    def footprints(self) -> list[tuple]:
+        """(centre (2,), length mm, width mm) of each of its bars: its own and ``second`` (a second bar
+        on the same tool, parallel, whose pins it carries with its own)."""
+        return [(self.grip_point_2d, self.length_mm, self.width_mm)] + ([self.second] if self.second else [])
 
     @property
     def drop_axis_C(self) -> Optional[np.ndarray]:
@@ -174,8 +181,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     surface = collider.surface
     goal = surface.points(surface.st(goal), 0.5 * material.thickness_m)
     keys = [f"bar{k}" for k in range(len(bars))]
-    pins = [cloth.grasp(key, np.eye(4), bar.grip_point_2d, bar.grip_axis_2d, bar.length_mm, bar.width_mm)
-            for key, bar in zip(keys, bars)]
+    pins = [cloth.grasp(key, np.eye(4), bar.grip_point_2d, bar.grip_axis_2d, bar.length_mm, bar.width_mm,
+                        bar.footprints[1:]) for key, bar in zip(keys, bars)]
     spacing_m = None if carry_spacing_mm is None else carry_spacing_mm / 1000.0
     sag, strains, loads = 0.0, [], []
 
@@ -202,7 +209,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
                 loads.append(max(cloth.gripper_loads_N().values()))
 
     on_table = [cloth.x[idx].copy() for idx in pins]
-    up = np.array([0.0, 0.0, LIFT_CLEARANCE_M + hang_m(nodes_2d_mm, bars, [b.length_mm for b in bars])])
+    segments = [(c, bar.grip_axis_2d, length) for bar in bars for c, length, _ in bar.footprints]
+    up = np.array([0.0, 0.0, LIFT_CLEARANCE_M + hang_m(nodes_2d_mm, segments)])
     # the grip points on the table, m, at the fabric's mid-thickness (as the cloth was laid)
     picked = np.array([X_CF[:3, :3] @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF for bar in bars])
     dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
@@ -230,6 +238,13 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     # (`pipeline.physics.plies.PlyState.drive`): two straight bars at the drop rotations of an
     # oblique lie on a curved form pull the fabric between them apart where the form twists
     carried = [_carried(bar, flat, p, material.thickness_m) for bar, flat, p in zip(bars, on_table, picked)]
+    for bar, idx, held, place in zip(bars, pins, carried, places):
+        if bar.second is not None and held is not None and len(bars) > 1:
+            # a team's second bar holds itself where the fabric between it and the other robot's bar
+            # lies as on the form (`pipeline.physics.plies.PlyState._second_bar_targets`); one robot's
+            # two bars are one rigid tool
+            on_second = under_footprint(cloth.uv_mm[idx], bar.second[0], bar.grip_axis_2d, *bar.second[1:])
+            held[on_second] = place[on_second]
     start = [p if c is None else c + (s - p) for c, s, p in zip(carried, stages[0], places)]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
     high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, spacing_m)
@@ -264,9 +279,16 @@ def rehearse_option(form: PlyForm, option: Option, material: MaterialProps, tabl
     its place through the placed mold), of ``material``, laid on the table at ``table`` in ``cell``;
     a team carried at its `pipeline.cell.motion.carry_spacing_mm`, as the robots carry it."""
     grippers = [cell.gripper(g.gripper) for g in option.grips]
+
+    def second(grip) -> Optional[tuple]:
+        if grip.second_bar is None:
+            return None
+        bar = cell.gripper(grip.second_bar.gripper)
+        return tuple(grip.second_bar.grip_point_2d), bar.length_mm, bar.width_mm
+
     bars = [HeldBar(tuple(g.grip_point_2d), tuple(g.grip_axis_2d or (1.0, 0.0)), spec.length_mm, spec.width_mm,
                     tuple(g.drop_tcp.position), spec.deformable, tuple(map(tuple, np.asarray(g.pick_tcp.rotation))),
-                    tuple(map(tuple, np.asarray(g.drop_tcp.rotation))))
+                    tuple(map(tuple, np.asarray(g.drop_tcp.rotation))), second(g))
             for g, spec in zip(option.grips, grippers)]
     spacing = carry_spacing_mm(option.grips, grippers, form.nodes_2d, material)
     goal_C_mm = apply(form.mold.X_CP, form.nodes_3d)

@@ -11,12 +11,14 @@ particle, and the settled cloth), and the form as a ``geometry.surface.Surface``
 - :func:`fibre_deviation_deg`: the angle, in the form's tangent plane, between where the
   plybook's map and the settled cloth carry the fibre direction;
 - :func:`slide_mm`: how far the ply moved along the form after its last release;
-- :func:`left_form`: whether the ply lies away from the form (fell off, lies on the floor).
+- :func:`left_form`: whether the ply lies away from the form (fell off, lies on the floor);
+- :func:`stack_below_mm`: how thick the plies laid before a ply lie under each of its nodes.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
 from pipeline.geometry.mapping import locate
 from pipeline.geometry.surface import Surface
@@ -107,3 +109,14 @@ def wrinkle_mm(settled_m: np.ndarray, goal_m: np.ndarray, form_m: Surface) -> fl
 def left_form(x: np.ndarray, form_m: Surface, lost_mm: float) -> bool:
     """True when most of the ply lies further than ``lost_mm`` from the form (fell off it)."""
     return bool(np.median(np.abs(form_m.heights(x))) * 1000.0 > lost_mm)
+
+
+def stack_below_mm(nodes_st: np.ndarray, below) -> np.ndarray:
+    """The laminate under each node (n,) mm: over the plies laid before (``below``: each its outline
+    on the form in the developable coordinates (a shapely polygon, mm) and its thickness, mm), the
+    thickness of those whose outline holds the node's ``nodes_st`` (n, 2)."""
+    nodes_st = np.asarray(nodes_st, dtype=float)
+    height = np.zeros(len(nodes_st))
+    for outline, thickness_mm in below:
+        height += thickness_mm * shapely.contains_xy(outline, nodes_st[:, 0], nodes_st[:, 1])
+    return height

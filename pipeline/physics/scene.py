@@ -36,6 +36,22 @@ shape when the probe's surface lies within the margin less this radius)."""
 
 TABLE_RGBA = (0.55, 0.45, 0.35, 1.0)
 MOLD_RGBA = (0.62, 0.66, 0.70, 1.0)
+SECOND_BAR_RGBA = (0.2, 0.4, 0.8, 1.0)
+SECOND_BAR_HEIGHT_M, SLIDE_M = 0.08, 0.05
+"""A second bar's height (as the first bar's in the bundled URDF) and its slide's beam, above it."""
+
+
+def second_bar_shapes(offset_T_m, length_m: float, width_m: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(centre (3,), half extents (3,)) in the TCP frame (z into the material) of a second bar
+    out on its slide at ``offset_T_m`` (3,), its footprint ``length_m`` × ``width_m``: the bar,
+    and the slide's beam across from the first bar (level with the second bar along the first,
+    within the first bar's length) above both."""
+    o = np.asarray(offset_T_m, float)
+    bar = (o + np.array([0.0, 0.0, -0.5 * SECOND_BAR_HEIGHT_M]), np.array([0.5 * length_m, 0.5 * width_m,
+                                                                         0.5 * SECOND_BAR_HEIGHT_M]))
+    top = o[2] - SECOND_BAR_HEIGHT_M - 0.5 * SLIDE_M
+    beam = (np.array([o[0], 0.5 * o[1], top]), np.array([0.5 * SLIDE_M, 0.5 * abs(o[1]) + 0.5 * width_m, 0.5 * SLIDE_M]))
+    return [bar, beam]
 
 
 # --------------------------------------------------------------------------- the world
@@ -100,6 +116,8 @@ class Scene:
         self.robots: dict[str, RobotBody] = {}
         for spec in cell.spec.robots:
             self.robots[spec.name] = self._load_robot(spec)
+        self.second_bars: dict[str, int] = {}  # robot → the body of its second bar while out on its slide
+        self._second_shift: dict[str, np.ndarray] = {}  # robot → how far it has moved from its grip (TCP frame)
 
     # ------------------------------------------------------------------ building
 
@@ -162,10 +180,59 @@ class Scene:
     # ------------------------------------------------------------------ state
 
     def set_q(self, robot: str, q: np.ndarray) -> None:
-        """Put ``robot`` at configuration ``q`` = [axis (m), joints (rad)] kinematically."""
+        """Put ``robot`` at configuration ``q`` = [axis (m), joints (rad)] kinematically (its second
+        bar, when out, with it)."""
         r = self.robots[robot]
         for joint, value in zip(r.joints, q):
             pybullet.resetJointState(r.body, joint, float(value), physicsClientId=self.client)
+        if robot in self.second_bars:
+            self._follow(robot)
+
+    def show_second_bar(self, robot: str, offset_T_m, length_m: float, width_m: float) -> None:
+        """``robot``'s second bar out on its slide, at ``offset_T_m`` (3,) in its TCP frame
+        (`second_bar_shapes`): a body of its own that follows the TCP, a robot's link for
+        `collisions` and `robot_distance` (its gripper tooling: not against the mold or the table)."""
+        self.park_second_bar(robot)
+        c = self.client
+        shapes = second_bar_shapes(offset_T_m, length_m, width_m)
+        centres = [centre.tolist() for centre, _ in shapes]
+        halves = [half.tolist() for _, half in shapes]
+        boxes = [pybullet.GEOM_BOX] * len(shapes)
+        collision = pybullet.createCollisionShapeArray(boxes, halfExtents=halves, collisionFramePositions=centres,
+                                                       physicsClientId=c)
+        visual = pybullet.createVisualShapeArray(boxes, halfExtents=halves, visualFramePositions=centres,
+                                                 rgbaColors=[SECOND_BAR_RGBA] * len(shapes), physicsClientId=c)
+        body = pybullet.createMultiBody(0, collision, visual, physicsClientId=c)
+        self.names[body] = f"{robot}/second_bar"
+        self.second_bars[robot] = body
+        self._second_shift[robot] = np.zeros(3)
+        self._follow(robot)
+
+    def shift_second_bar(self, robot: str, shift_T_m) -> None:
+        """``robot``'s second bar moved by ``shift_T_m`` (3,) in its TCP frame from where it was shown
+        (its stroke and swivel settling it towards the form: `pipeline.physics.plies.PlyState.second_bar_shift`)."""
+        if robot in self.second_bars:
+            self._second_shift[robot] = np.asarray(shift_T_m, float)
+            self._follow(robot)
+
+    def park_second_bar(self, robot: str) -> None:
+        """``robot``'s second bar back on its slide above the first (no body of its own)."""
+        body = self.second_bars.pop(robot, None)
+        self._second_shift.pop(robot, None)
+        if body is not None:
+            pybullet.removeBody(body, physicsClientId=self.client)
+            del self.names[body]
+
+    def _follow(self, robot: str) -> None:
+        X = self.tcp_pose(robot)
+        p = X[:3, 3] + X[:3, :3] @ self._second_shift[robot]
+        pybullet.resetBasePositionAndOrientation(self.second_bars[robot], p.tolist(),
+                                                 Rotation.from_matrix(X[:3, :3]).as_quat().tolist(),
+                                                 physicsClientId=self.client)
+
+    def bodies_of(self, robot: str) -> list[int]:
+        """The PyBullet bodies of ``robot``: the URDF's, and its second bar's while out."""
+        return [self.robots[robot].body] + ([self.second_bars[robot]] if robot in self.second_bars else [])
 
     def tcp_pose(self, robot: str) -> np.ndarray:
         """X_CT (4, 4), metres: the TCP link frame from PyBullet's forward kinematics."""
@@ -186,7 +253,7 @@ class Scene:
     def collisions(self) -> set[tuple[str, str]]:
         """Pairs of readable names (``"rob1/link_3"``, ``"mold"``) in contact now.
 
-        Checked: robot–robot (every link), robot–mold and robot–table (every link but the
+        Checked: robot–robot (every link, a second bar out on its slide too), robot–mold and robot–table (every link but the
         gripper tooling, which presses the ply onto the table and the form by design — it is a
         deformable bar and the ply lies between), robot–floor (a link's bounding box below z = 0;
         the rail and carriage sit on the floor).
@@ -206,6 +273,11 @@ class Scene:
         for i, a in enumerate(robots):
             for b in robots[i + 1 :]:
                 scan(a, b.body, set())
+                for x in self.bodies_of(a.name)[1:]:   # a second bar: against the other robot and its second bar
+                    for y in self.bodies_of(b.name):
+                        self._scan_bodies(x, y, found)
+                for y in self.bodies_of(b.name)[1:]:
+                    self._scan_bodies(a.body, y, found)
             scan(a, self.table, a.gripper_links)
             if self.mold is not None:
                 scan(a, self.mold, a.gripper_links)
@@ -216,9 +288,16 @@ class Scene:
                         found.add((self.link_name(a.body, link), "floor"))
         return found
 
+    def _scan_bodies(self, x: int, y: int, found: set[tuple[str, str]]) -> None:
+        """Add to ``found`` the contacts between the bodies ``x`` and ``y`` (every link of each)."""
+        for point in pybullet.getContactPoints(bodyA=x, bodyB=y, physicsClientId=self.client):
+            if point[8] <= -PENETRATION_M:
+                names = sorted((self.link_name(x, point[3]), self.link_name(y, point[4])))
+                found.add((names[0], names[1]))
+
     def robot_distance(self, cap_m: float) -> Optional[tuple[float, str, str]]:
         """The smallest distance (m) between the bodies of any two robots, every link included (the
-        gripper too), with the two links' names (``"rob1/link_6"``): ``getClosestPoints`` between the
+        gripper and a second bar out on its slide too), with the two links' names (``"rob1/link_6"``): ``getClosestPoints`` between the
         robots' bodies, which only looks ``cap_m`` far. None when no two robots come within
         ``cap_m`` of each other (or the cell has fewer than two robots); negative when links
         interpenetrate (by that much)."""
@@ -227,9 +306,11 @@ class Scene:
         best: Optional[tuple[float, str, str]] = None
         for i, a in enumerate(robots):
             for b in robots[i + 1 :]:
-                for point in pybullet.getClosestPoints(bodyA=a.body, bodyB=b.body, distance=cap_m, physicsClientId=c):
-                    if best is None or point[8] < best[0]:
-                        best = (point[8], self.link_name(a.body, point[3]), self.link_name(b.body, point[4]))
+                for x in self.bodies_of(a.name):
+                    for y in self.bodies_of(b.name):
+                        for point in pybullet.getClosestPoints(bodyA=x, bodyB=y, distance=cap_m, physicsClientId=c):
+                            if best is None or point[8] < best[0]:
+                                best = (point[8], self.link_name(x, point[3]), self.link_name(y, point[4]))
         return best
 
     def links_near(self, p_C: np.ndarray, margin_m: float, skip: Optional[dict[str, set[int]]] = None) -> set[str]:

@@ -46,7 +46,7 @@ from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible, InternalFault
 from pipeline.physics.choreography import ActionError, Choreographer, Choreography, selected_actions
 from pipeline.physics.colliders import LaidStack, PlaneBox, mold_collider
-from pipeline.physics.plies import SETTLE_MAX_S, PlyState, make_ply_state
+from pipeline.physics.plies import SETTLE_MAX_S, PlyState, make_ply_state, outline_on_form
 from pipeline.physics.scene import Scene, mold_solid_m
 from pipeline.physics.video import Recorder
 from pipeline.progress import ProgressFn, no_progress
@@ -170,6 +170,8 @@ class Process:
         picks = [p for p in choreo.played if p.action.kind == "pick"]
         self.order = [p.action.ply for p in picks]                   # the plies in the order they are picked
         self._appear = {p.action.ply: (p.start_s, p.action.option) for p in picks}
+        self._outlines = {n: (outline_on_form(plies.ply(n), mold), plies.material(plies.ply(n).material).thickness_mm)
+                          for n in self.order}    # the plies picked before one lie under it where they meet
         self.states: dict[str, PlyState] = {}
         self._next_event = 0
         self.collisions = _Collisions()
@@ -184,8 +186,9 @@ class Process:
         for name in self.order:
             start_s, option = self._appear[name]
             if name not in self.states and start_s <= t_s:
+                below = [self._outlines[n] for n in self.order[:self.order.index(name)]]
                 self.states[name] = make_ply_state(self.plies, self.assignment, self.cell, name, self.mold,
-                                                   self.table_top_m, option)
+                                                   self.table_top_m, option, below)
 
     def apply_events(self, t_s: float) -> None:
         """The grasps and releases due by ``t_s``, in time order."""
@@ -196,8 +199,13 @@ class Process:
             if event.kind == "grasp":
                 release = self.choreo.release_of(event.ply, event.robot)
                 state.grasp(event.robot, self.X_CT(event.robot, event.time_s), release, self.stack)
+                held = state.grips[event.robot]
+                if held.second is not None:     # out on its slide from the grasp to the release
+                    self.scene.show_second_bar(event.robot, np.asarray(held.grip.second_bar.offset_tcp_mm) / 1000.0,
+                                               held.second.length_mm / 1000.0, held.second.width_mm / 1000.0)
             elif event.kind == "release":
                 state.release(event.robot, event.time_s)
+                self.scene.park_second_bar(event.robot)
             self._next_event += 1
 
     def step_cloths(self, t_s: float, dt_s: float) -> None:
@@ -219,9 +227,12 @@ class Process:
             self.stack.add_ply(state.cloth.x, state.cloth.triangles, state.material.thickness_m)
 
     def pose_robots(self, t_s: float) -> None:
-        """Every robot where the choreography has it at ``t_s``, in the scene."""
+        """Every robot where the choreography has it at ``t_s``, in the scene (and its second bar)."""
         for robot in self.kin:
             self.scene.set_q(robot, self.choreo.timelines[robot].q(robot, t_s))
+        for state in self.states.values():   # a second bar out on its slide, where its stroke has it now
+            for robot in state.second_pins:
+                self.scene.shift_second_bar(robot, state.second_bar_shift(robot))
 
     def sample_collisions(self, t_s: float) -> None:
         """Record, for the scene as posed (`pose_robots`) at ``t_s``: its contacts

@@ -65,9 +65,11 @@ def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overr
             fault("breakaway", o.name, f"tore away from its grippers (strain {o.max_strain:.1%})")
         if o.slide_mm is not None and o.slide_mm > tolerances.slide_mm:
             fault("slid", o.name, f"moved {o.slide_mm:.0f} mm after its release (tolerance {tolerances.slide_mm:g} mm)")
-        if error.mean > tolerances.placement_mean_mm or error.max > tolerances.placement_max_mm:
-            fault("placement", o.name, f"placement error {error.mean:.1f} mm mean, {error.max:.1f} mm max (tolerance "
-                                       f"{tolerances.placement_mean_mm:g} / {tolerances.placement_max_mm:g} mm)")
+        placed = o.placement_error_on_stack_mm or error   # on the plies laid under it, where known
+        if placed.mean > tolerances.placement_mean_mm or placed.max > tolerances.placement_max_mm:
+            where = " on the plies under it" if o.placement_error_on_stack_mm is not None else ""
+            fault("placement", o.name, f"placement error{where} {placed.mean:.1f} mm mean, {placed.max:.1f} mm max "
+                                       f"(tolerance {tolerances.placement_mean_mm:g} / {tolerances.placement_max_mm:g} mm)")
         if o.fibre_deviation_deg is not None and o.fibre_deviation_deg.max > tolerances.fibre_deg:
             fault("fibre", o.name, f"fibre direction off by up to {o.fibre_deviation_deg.max:.1f}° "
                                    f"(tolerance {tolerances.fibre_deg:g}°)")

@@ -180,3 +180,31 @@ def best_option(job: Job, among: Optional[Iterable[JobOption]] = None) -> JobOpt
     """The option with the least busy time (pick + place + return), then the fewest robots; ties: first listed."""
     options = list(among if among is not None else job.options)
     return min(options, key=lambda o: (o.total, len(o.robots)))
+
+
+def spares(instance: Instance) -> set[tuple[str, str]]:
+    """(job, option) of every spare (`JobOption.spare`) in a job that has an option that is not one:
+    with no robot in another's way, the spares are not taken (`spare_layouts`), so the unconstrained
+    optimum that plan.json gives beside the plan does not count them either."""
+    return {(job.name, o.id) for job in instance.jobs if not all(o.spare for o in job.options)
+            for o in job.options if o.spare}
+
+
+def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
+    """(job, option) of every option that a safe option of the same robots precedes in its job, and
+    of every spare (`JobOption.spare`) in a job with a safe option that is not: a team's second
+    layout (`pipeline.cell.assign`, ``rob1+rob2:across``) and one robot's bar beside a team
+    (``rob1:spare``) are there for when the first are unsafe. The planners cannot tell two layouts
+    apart (they take the same slots), so a second one left in would be taken as often as the
+    preferred one; and a spare, which frees a robot, would be taken for the time it saves."""
+    spare = set()
+    for job in instance.jobs:
+        safe = [o for o in job.options if (job.name, o.id) not in unsafe]
+        keep_spares = all(o.spare for o in safe)
+        seen = set()
+        for option in safe:
+            if option.robots in seen or (option.spare and not keep_spares):
+                spare.add((job.name, option.id))
+            else:
+                seen.add(option.robots)
+    return spare

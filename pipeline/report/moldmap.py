@@ -15,7 +15,7 @@ placement error of every ply as a heat map (`error_map_svg`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 from shapely import box
@@ -23,7 +23,7 @@ from shapely.geometry import Polygon
 from shapely.ops import polylabel, unary_union
 
 from pipeline.artifacts import PliesArtifact, ToolSurface
-from pipeline.geometry.surface import unroll
+from pipeline.geometry.surface import Surface, unroll
 from pipeline.report.svg import clip_text, esc, fmt, order_colour, order_scale, text_width, ticks
 
 MAP_W = 1000.0  # px, the overview's widest extent
@@ -222,10 +222,14 @@ def _heat(value: float, limit: float) -> str:
     return f"#{int(r):02x}{int(g):02x}{int(b):02x}"
 
 
-def error_map_svg(plies: PliesArtifact, settled: Mapping[str, np.ndarray], limit_mm: float) -> str:
+def error_map_svg(plies: PliesArtifact, settled: Mapping[str, np.ndarray], limit_mm: float,
+                  below: Optional[Mapping[str, np.ndarray]] = None) -> str:
     """Each simulated ply's placement error on the mold map as a heat map (an ``<svg>``): its
     ``Mesh_3D`` triangles, where the plybook puts them, coloured by the mean error of their three
-    nodes (``settled``: ply → settled node positions (n, 3), part frame, mm, as in simulation.json);
+    nodes (``settled``: ply → settled node positions (n, 3), part frame, mm, as in simulation.json)
+    against where each belongs on the plies under it (``below``: ply → the laminate under each node,
+    mm, simulation.json's ``stack_below_mm``; the node raised by it and half the ply's thickness
+    along the tool surface's normal; without it, against ``Mesh_3D``);
     green at 0, yellow at ``limit_mm`` (the cell's worst-node tolerance), red from twice that. The
     plies are drawn in stacking order, so the map shows the top ply where plies overlap."""
     drawn = [p for p in sorted(plies.plies, key=lambda p: p.index) if p.name in settled and p.mesh.nodes_3d]
@@ -238,8 +242,13 @@ def error_map_svg(plies: PliesArtifact, settled: Mapping[str, np.ndarray], limit
     out = [f'<svg class="errormap" viewBox="0 0 {width:.0f} {height:.0f}" width="100%"'
            f' style="max-width:{width:.0f}px" role="img" aria-label="placement error of every ply on the mold">',
            f'<rect class="mold" x="{PAD_L:.1f}" y="{PAD_T:.1f}" width="{w:.1f}" height="{h:.1f}"/>']
+    surface = Surface.from_tool(plies.tool_surface)
     for ply in drawn:
-        error = np.linalg.norm(np.asarray(settled[ply.name], float) - np.asarray(ply.mesh.nodes_3d, float), axis=1)
+        goal = np.asarray(ply.mesh.nodes_3d, float)
+        if below and ply.name in below:
+            rise = np.asarray(below[ply.name], float) + 0.5 * plies.material(ply.material).thickness_mm
+            goal = goal + rise[:, None] * surface.normals(goal)
+        error = np.linalg.norm(np.asarray(settled[ply.name], float) - goal, axis=1)
         xy = frame.px(nodes[ply.name])
         tri = np.asarray(ply.mesh.triangles, int)
         mean = error[tri].mean(axis=1)

@@ -196,7 +196,8 @@ def _summary(run: RunArtifacts, placed: list[Placement]) -> str:
                            f"{len(sim.plies)} of {len(plies.plies)} plies, in {fmt(sim.wall_seconds)} s wall",
                            "warn" if len(sim.plies) < len(plies.plies) else ""))
         if worst:
-            cards.append(_card("worst placement error", f"{worst.placement_error_mm.max:.1f} mm", esc(worst.name)))
+            cards.append(_card("worst placement error", f"{worst.placed.max:.1f} mm",
+                               esc(f"{worst.name} (on the plies under it)")))
         if sag:
             cards.append(_card("worst sag", f"{sag.max_sag_mm:.1f} mm", esc(sag.name)))
         cards.append(_card("breakaways", str(len(breakaways)), esc(", ".join(breakaways)) or "none",
@@ -374,9 +375,11 @@ def _error_map(run: RunArtifacts) -> str:
     settled = {o.name: o.settled_nodes_3d for o in (sim.plies if sim else []) if o.settled_nodes_3d}
     if not settled:
         return ""
+    below = {o.name: o.stack_below_mm for o in sim.plies if o.stack_below_mm is not None}
     limit = ToleranceSpec().placement_max_mm  # the default worst-node tolerance (the page reads no cell)
-    return ("<h3>Placement error on the mold</h3>"
-            f'<div class="figure">{error_map_svg(run.plies, settled, limit)}</div>')
+    return ("<h3>Placement error on the mold</h3><p class=\"facts\">Each node against where it belongs on the"
+            " plies laid under it (its Mesh_3D node on the tool, raised by them and half its own thickness).</p>"
+            f'<div class="figure">{error_map_svg(run.plies, settled, limit, below)}</div>')
 
 
 def _ply_section(run: RunArtifacts, placed: list[Placement]) -> str:

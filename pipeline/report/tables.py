@@ -273,7 +273,7 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
             flags.append(("bad", "strain over limit"))
         if r.collisions:
             flags.append(("warn", f"{r.collisions} collision{'s' if r.collisions > 1 else ''}"))
-        if o and worst_error is o and o.placement_error_mm.max > 0:
+        if o and worst_error is o and o.placed.max > 0:
             flags.append(("warn", "worst placement"))
         if o and worst_sag is o and o.max_sag_mm > 0:
             flags.append(("warn", "worst sag"))
@@ -302,7 +302,7 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
                 strain += f' <span class="sub">({o.max_strain / r.strain_limit:.0%})</span>'
             laid = _laid_figures(o)
             cells = (f'<td class="num">{o.max_sag_mm:.1f}{mark}</td><td class="num">{strain}{mark}</td>'
-                     f'<td class="num">{o.placement_error_mm.mean:.1f} / {o.placement_error_mm.max:.1f}{mark}'
+                     f'<td class="num">{o.placed.mean:.1f} / {o.placed.max:.1f}{mark}'
                      f'{laid}</td>'
                      f'<td>{"<b>yes</b>" if o.breakaway else "no"}{mark}</td>')
         else:
@@ -320,7 +320,7 @@ def ply_table(rows: Sequence[PlyRow], plies: PliesArtifact, unit: str, simulated
     return (
         '<table class="plies"><thead><tr><th>layer</th><th>ply</th><th>placed</th><th>material</th>'
         "<th>area m²</th><th>robots (grippers)</th><th>grip spacing mm</th><th>max sag mm</th>"
-        "<th>max strain (of limit)</th><th>placement error mm mean / max</th><th>break&shy;away</th>"
+        "<th>max strain (of limit)</th><th>placement error on the plies below, mm mean / max</th><th>break&shy;away</th>"
         "<th>colli&shy;sions</th></tr></thead>"
         f"<tbody>{''.join(body)}</tbody></table>"
     )

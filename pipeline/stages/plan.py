@@ -39,7 +39,7 @@ from pipeline.cell.model import Cell
 from pipeline.cell.motion import assigned_mold
 from pipeline.errors import BadInput, Infeasible, LayupError
 from pipeline.planning.conflicts import Clash, Conflicts, WaitClash, WaitPair, held_back
-from pipeline.planning.model import Instance
+from pipeline.planning.model import Instance, spare_layouts, spares
 from pipeline.planning import pddl
 from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
@@ -95,7 +95,8 @@ def run(
     instance = constrained(free, found, run_dir / "assignment.json")
     inputs = inputs + [input_ref(run_dir / CONFLICTS, run_dir)]
     progress("plan: unconstrained optimum", 0, 1)
-    optimum = plan(free, "optimal", None, min(time_limit, UNCONSTRAINED_SECONDS))
+    optimum = plan(free.with_conflicts(free.conflicts, spares(free)), "optimal", None,
+                   min(time_limit, UNCONSTRAINED_SECONDS))
     unconstrained = Unconstrained(makespan=optimum.makespan, status=optimum.status, lower_bound=optimum.lower_bound)
     progress("plan: unconstrained optimum", 1, 1)
 
@@ -259,26 +260,6 @@ def conflicts_of(run_dir: Path, instance: Instance, assignment: AssignmentArtifa
     )
     write_atomic(path, dump_artifact(artifact))
     return artifact
-
-
-def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
-    """(job, option) of every option that a safe option of the same robots precedes in its job, and
-    of every spare (`JobOption.spare`) in a job with a safe option that is not: a team's second
-    layout (`pipeline.cell.assign`, ``rob1+rob2:across``) and one robot's bar beside a team
-    (``rob1:spare``) are there for when the first are unsafe. The planners cannot tell two layouts
-    apart (they take the same slots), so a second one left in would be taken as often as the
-    preferred one; and a spare, which frees a robot, would be taken for the time it saves."""
-    spare = set()
-    for job in instance.jobs:
-        safe = [o for o in job.options if (job.name, o.id) not in unsafe]
-        keep_spares = all(o.spare for o in safe)
-        seen = set()
-        for option in safe:
-            if option.robots in seen or (option.spare and not keep_spares):
-                spare.add((job.name, option.id))
-            else:
-                seen.add(option.robots)
-    return spare
 
 
 def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: Path) -> Instance:

@@ -243,7 +243,8 @@ def summarize(run_dir: Path, page: Path) -> list[str]:
     if sim.plies:
         worst_sag, worst_place = sim.worst("sag"), sim.worst("placement")
         lines.append(f"worst sag: {worst_sag.max_sag_mm:.1f} mm ({worst_sag.name})")
-        lines.append(f"worst placement error: {worst_place.placement_error_mm.max:.1f} mm ({worst_place.name})")
+        lines.append(f"worst placement error: {worst_place.placed.max:.1f} mm ({worst_place.name}; "
+                     f"{worst_place.placement_error_mm.max:.1f} mm against Mesh_3D on the tool, the plies under it included)")
     if plan.clearance_mm is not None and plan.unconstrained_optimum is not None:
         closest = sim.min_robot_distance_mm
         near = "" if closest is None else f"; closest {closest.value:g} mm at {closest.time:g} s"

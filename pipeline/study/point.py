@@ -88,8 +88,8 @@ def figures(run_dir: Path) -> dict:
     if sim is not None:
         out["verdict"] = sim.verdict.model_dump() if sim.verdict else None
         if sim.plies:
-            out["placement_error_mm"] = {"mean": max(p.placement_error_mm.mean for p in sim.plies),
-                                         "max": max(p.placement_error_mm.max for p in sim.plies)}
+            out["placement_error_mm"] = {"mean": max(p.placed.mean for p in sim.plies),
+                                         "max": max(p.placed.max for p in sim.plies)}
         out["collisions"] = sum(robot_pair(c.bodies, robots) for c in sim.collisions)
         out["min_robot_distance_mm"] = sim.min_robot_distance_mm.value if sim.min_robot_distance_mm else None
     return out

@@ -53,8 +53,11 @@ def test_every_ply_gets_options_of_the_right_kind(sample):
     (skipped,) = next(p for p in result.plies if p.name == "P1").dropped
     assert skipped.startswith("rob1: not offered alone") and "far side" in skipped
     assert ids["P2"] == ["rob1+rob2"]
-    assert ids["P3"] == ["rob1", "rob2"]
-    assert ids["P4"] == ["rob1+rob2"]
+    # the narrow L that one bar takes leaves its leg's corner beyond the size rule: each robot's second
+    # bar holds it, and the bar alone stays beside it
+    assert ids["P3"] == ["rob1:second", "rob1", "rob2:second", "rob2"]
+    # the big L's leg: two bars leave it folding, a second bar on one robot holds it
+    assert ids["P4"] == ["rob1+rob2:second", "rob1+rob2"]
 
 
 def analytic_form(ply_index: int, points_2d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -221,7 +224,8 @@ def test_unreachable_mold_drops_every_option_with_its_reason(tmp_path):
 def test_flat_tool_plies_are_assigned_too(cell, kins):
     result = assign(make_plies([rectangle(250, 1000), rectangle(900, 1400)], tool="plane"), cell, kinematics=kins)
     assert not result.infeasible
-    assert [o.id for o in result.plies[1].options] == ["rob1+rob2"]
+    # the team's layout, and one robot's two bars on both rims as its spare
+    assert [o.id for o in result.plies[1].options] == ["rob1+rob2", "rob1:spare+second", "rob2:spare+second"]
 
 
 def test_a_ply_with_no_room_for_a_footprint_on_material_is_refused(cell, kins):
@@ -364,8 +368,10 @@ def test_the_longest_unheld_flap_is_measured(sample, cell):
     flaps = {p.name: [o.unheld_flap_mm for o in p.options] for p in result.plies}
     # the strip and the sheet: only the rims beside the bars are unheld, within 2c
     assert all(f <= 2 * c for f in flaps["P1"] + flaps["P2"])
-    # the big L (1300 × 1500, notch 550 × 600): its leg hangs far beyond what two rim bars hold
-    assert min(flaps["P4"]) > 2 * c
+    # the big L (1300 × 1500, notch 550 × 600): its leg hangs far beyond what two rim bars hold, and a
+    # second bar on one robot holds it within 2c
+    second, two_bars = flaps["P4"]
+    assert two_bars > 3.5 * c and second <= 2 * c
 
 
 def test_a_team_across_a_tapering_strip_holds_it_at_its_ends(cell, kins):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from factories.cells import NCF, l_shape, make_plies, rectangle, with_rules
+from factories.cells import NCF, l_shape, make_plies, rectangle, with_rules, without_second_bars
 from pipeline.artifacts import Rehearsal
 from pipeline.cell.assign import assign
 from pipeline.cell.candidates import ACROSS_TAG, SINGLE_LAYOUT, SPARE_LAYOUT, TEAM_LAYOUTS
@@ -144,7 +144,7 @@ def test_a_layout_whose_unheld_flap_folds_goes_after_one_whose_flap_does_not(cel
 
 def test_a_ply_whose_every_layout_leaves_a_folding_flap_is_kept_with_a_warning_naming_it(cell):
     plies = make_plies([l_shape(1600, 1600, 800, 800)], tool="plane")
-    result = assign(plies, cell, rehearse=stub({layout: figures() for layout in TEAM_LAYOUTS.values()}))
+    result = assign(plies, without_second_bars(cell), rehearse=stub({layout: figures() for layout in TEAM_LAYOUTS.values()}))
     (ply,) = result.plies
     assert len(ply.options) == 2 and ply.infeasible_reason is None
     assert all(o.unheld_flap_mm > folding_flap_mm(NCF, cell.spec.assign) for o in ply.options)
@@ -157,7 +157,7 @@ def test_of_layouts_that_all_leave_a_folding_flap_the_shortest_flap_goes_first(c
     # the coarse cloth prefers the rims along the axis, but both flaps fold: the shorter one folds least
     plies = make_plies([l_shape(1200, 1600, 500, 800)], tool="plane")
     rehearse = stub({TEAM_LAYOUTS[False]: figures(mean=0.2), TEAM_LAYOUTS[True]: figures(folded=9, mean=30.0)})
-    (ply,) = assign(plies, cell, rehearse=rehearse).plies
+    (ply,) = assign(plies, without_second_bars(cell), rehearse=rehearse).plies
     first, second = ply.options
     assert folding_flap_mm(NCF, cell.spec.assign) < first.unheld_flap_mm < second.unheld_flap_mm
     assert first.layout == TEAM_LAYOUTS[True]
@@ -169,6 +169,7 @@ def test_a_ply_only_a_team_takes_within_the_size_rule_gets_one_bar_as_the_team_s
     # across: wider than one bar takes with 2c on each side, narrower than with 3c; then one wider than that
     narrow, wide = bar + 5 * c, bar + 7 * c
     plies = make_plies([rectangle(narrow, 1000), rectangle(wide, 1000, centre=(0.0, 3000.0))])
+    cell = without_second_bars(cell)     # one robot's two bars are a spare too (tests/cell/test_second_bar.py)
     (taken, not_taken) = assign(plies, cell, rehearse=rehearse_option).plies
     teams = [o for o in taken.options if len(o.robots) == 2]
     spares = [o for o in taken.options if o.spare]

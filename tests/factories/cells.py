@@ -137,3 +137,9 @@ def with_rules(cell: Cell, **rules) -> Cell:
     """``cell`` with some of its assignment rules (`AssignSpec` fields) changed."""
     spec = cell.spec.model_copy(update={"assign": cell.spec.assign.model_copy(update=rules)})
     return Cell(cell.path, spec, cell.library)
+
+
+def without_second_bars(cell: Cell) -> Cell:
+    """``cell`` with no robot's second bar (`RobotSpec.second_bar`): two bars per team at most."""
+    robots = [robot.model_copy(update={"second_bar": None}) for robot in cell.spec.robots]
+    return Cell(cell.path, cell.spec.model_copy(update={"robots": robots}), cell.library)

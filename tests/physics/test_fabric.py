@@ -393,3 +393,21 @@ def test_the_cloth_builds_on_a_mesh_with_a_sliver_folded_over_by_rounding():
         cloth.lay_flat(np.eye(3), [0, 0, 1.0])
         cloth.step(1 / 60)
         assert not cloth.diverged()
+
+
+def test_a_second_footprint_of_the_same_gripper_pins_its_particles_too_and_they_move_with_it():
+    cloth = F.Cloth(*rectangle(400, 300), NCF, resolution_mm=50, damping_per_s=3.0)
+    cloth.lay_flat(np.eye(3), [0, 0, 1.0])
+    X0 = pose([0.2, 0.3, 1.0])
+    one = F.under_footprint(cloth.uv_mm, [200, 290], [1, 0], 400, 20)
+    two = F.under_footprint(cloth.uv_mm, [200, 10], [1, 0], 400, 20)
+    held = cloth.grasp("g", X0, [200, 290], [1, 0], 400, 20, more=[([200, 10], 400, 20)])
+    assert set(held) == set(np.flatnonzero(one | two)) and one.any() and two.any()
+    X1 = pose([0.3, 0.5, 1.2], rotation_z(30.0))
+    for _ in range(60):
+        cloth.drive("g", X1)
+        cloth.step(1 / 60)
+    offsets = np.column_stack([cloth.uv_mm[held] / 1000, np.full(len(held), 1.0)]) - X0[:3, 3]
+    np.testing.assert_allclose(cloth.x[held], offsets @ X1[:3, :3].T + X1[:3, 3], atol=1e-12)
+    # held along both long rims, the ply hangs between them, not its width below one
+    assert cloth.sag_mm() < 150

@@ -68,3 +68,11 @@ def test_the_largest_wrinkle_is_the_highest_rise_off_the_form():
     bulged[1, 2] = 0.031                                   # a bulge 31 mm off the form in the middle
     assert laid.wrinkle_mm(bulged, goal, PLANE) == pytest.approx(31.0)
     assert laid.wrinkle_mm(goal - [0.0, 0.0, 0.002], goal, PLANE) == 0.0
+
+
+def test_the_laminate_under_a_ply_is_the_thickness_of_the_earlier_plies_that_cover_each_node():
+    import shapely
+    nodes = np.array([[50.0, 50.0], [150.0, 50.0], [250.0, 50.0]])
+    below = [(shapely.box(0, 0, 200, 100), 0.3), (shapely.box(100, 0, 300, 100), 0.6), (shapely.box(0, 500, 9, 600), 1.0)]
+    np.testing.assert_allclose(laid.stack_below_mm(nodes, below), [0.3, 0.9, 0.6])
+    np.testing.assert_allclose(laid.stack_below_mm(nodes, []), [0.0, 0.0, 0.0])

@@ -6,8 +6,12 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.spatial import Delaunay
+from scipy.spatial.transform import Rotation
 
-from pipeline.physics.plies import HELD_S, PlyState
+from pipeline.geometry.pose import pose
+from pipeline.physics.fabric import Cloth, FabricMaterial
+from pipeline.physics.plies import HELD_S, Held, PlyState
 
 FRAME_S = 1.0 / 60.0
 
@@ -30,7 +34,7 @@ class Trace:
 
 def held_ply(cloth) -> PlyState:
     state = PlyState(name="P1", index=0, cloth=cloth, material=SimpleNamespace(max_strain=0.03),
-                     grips={"rob1": (None, SimpleNamespace(holding_force_N=100.0))}, goal_C_m=np.zeros((1, 3)),
+                     grips={"rob1": Held(None, SimpleNamespace(holding_force_N=100.0), None, 100.0)}, goal_C_m=np.zeros((1, 3)),
                      form_C_m=None, nodes_2d_mm=np.zeros((1, 2)), X_PC_mm=np.eye(4), nodes_3d_P_mm=np.zeros((1, 3)),
                      direction_deg=0.0, lost_mm=100.0)
     state.phase = "held"
@@ -78,7 +82,7 @@ class TeamTrace(Trace):
 
 def held_by_team(cloth) -> PlyState:
     state = held_ply(cloth)
-    state.grips = {r: (None, SimpleNamespace(holding_force_N=100.0)) for r in ("rob1", "rob2")}
+    state.grips = {r: Held(None, SimpleNamespace(holding_force_N=100.0), None, 100.0) for r in ("rob1", "rob2")}
     state.held_by = {"rob1", "rob2"}
     return state
 
@@ -100,3 +104,37 @@ def test_a_torn_ply_leaves_the_grippers_that_tore_it(strain, loads, kept):
     assert state.broke_away
     assert state.held_by == kept and sorted(cloth.released) == sorted({"rob1", "rob2"} - kept)
     assert state.phase == ("held" if kept else "settling")
+
+
+def test_a_team_s_second_bar_keeps_to_the_line_between_the_bars_where_held_rigidly_it_would_tear_the_ply():
+    # a 1.4 m wide ply: rob1's bar at one rim, its second bar 0.5 m in, rob2's bar at the other rim;
+    # both TCPs then tilt 20° about their bars, as above a concave tool, 6 mm closer than flat
+    def tilted(p, degrees):
+        return pose(p, Rotation.from_euler("x", degrees, degrees=True).as_matrix())
+
+    bar = SimpleNamespace(length_mm=1000.0, width_mm=120.0, holding_force_N=300.0)
+    rims = {"rob1": ([500.0, 60.0], [500.0, 560.0]), "rob2": ([500.0, 1340.0], None)}
+    X = {"rob1": tilted([0.5, 0.063, 1.0], 20.0), "rob2": tilted([0.5, 1.337, 1.0], -20.0)}
+    strains = {}
+    for on_the_line in (True, False):
+        u, v = np.meshgrid(np.linspace(0, 1000, 11), np.linspace(0, 1400, 15), indexing="ij")
+        uv = np.column_stack([u.ravel(), v.ravel()])
+        cloth = Cloth(uv, Delaunay(uv).simplices, FabricMaterial(0.3, 2.7e-4, 0.0003, 0.03), resolution_mm=60.0,
+                      damping_per_s=3.0)
+        cloth.lay_flat(np.eye(3), [0.0, 0.0, 1.0])
+        grips = {r: Held(SimpleNamespace(grip_point_2d=c, grip_axis_2d=[1.0, 0.0],
+                                         second_bar=None if s is None else SimpleNamespace(grip_point_2d=s)),
+                         bar, None if s is None else bar, 300.0) for r, (c, s) in rims.items()}
+        state = PlyState("P1", 0, cloth, SimpleNamespace(max_strain=0.03, thickness_m=0.0003), grips,
+                         np.zeros((cloth.n_particles, 3)), None, uv, np.eye(4), np.zeros((len(uv), 3)), 0.0, 100.0)
+        for robot, (centre, _) in rims.items():
+            state.grasp(robot, pose([centre[0] / 1000.0, centre[1] / 1000.0, 1.0]), None, None)
+        if not on_the_line:
+            state.second_pins.clear()        # the second bar carried rigidly beside its TCP
+        for _ in range(120):
+            state.drive(0.0, lambda robot, t: X[robot])
+            cloth.step(1.0 / 60.0)
+        strains[on_the_line] = cloth.max_strain()
+        if on_the_line:
+            assert np.linalg.norm(state.second_bar_shift("rob1")) > 0.01   # it moved on its stroke
+    assert strains[False] > 0.03 and strains[True] < 0.01

@@ -190,3 +190,29 @@ def test_frame_draws_a_cloth_in_front_of_the_mold_and_writes_decodable_h264(worl
     frames, size, codec = vid.decode_info(path)
     assert frames == 12 and size == (vid.WIDTH, vid.HEIGHT) and size[0] >= 854 and size[1] >= 480
     assert "h264" in codec
+
+
+def test_a_second_bar_out_on_its_slide_follows_the_tcp_and_counts_as_the_robot_s(world):
+    cell, _, scene = world
+    q1, q2 = _home(cell, "rob1", 1.6), _home(cell, "rob2", 1.6)
+    scene.set_q("rob1", q1)
+    scene.set_q("rob2", q2)
+    assert scene.collisions() == set()
+    before = scene.robot_distance(5.0)[0]
+    # rob1's second bar put out towards rob2, into its wrist
+    X1, X2 = scene.tcp_pose("rob1"), scene.tcp_pose("rob2")
+    towards = (X2[:3, 3] - X1[:3, 3]) @ X1[:3, :3]
+    towards[2] = 0.0
+    scene.show_second_bar("rob1", towards, 1.8, 0.12)
+    assert scene.bodies_of("rob1")[1] == scene.second_bars["rob1"]
+    closest = scene.robot_distance(5.0)
+    assert closest[0] < before and "rob1/second_bar" in closest[1:]
+    assert any("rob1/second_bar" in pair for pair in scene.collisions())
+    # moved by its stroke with the TCP, and back on its slide
+    scene.shift_second_bar("rob1", [0.0, 0.0, -1.0])
+    position = np.asarray(pybullet.getBasePositionAndOrientation(scene.second_bars["rob1"],
+                                                                physicsClientId=scene.client)[0])
+    np.testing.assert_allclose(position, X1[:3, 3] - X1[:3, 2], atol=1e-9)
+    scene.park_second_bar("rob1")
+    assert scene.bodies_of("rob1") == [scene.robots["rob1"].body] and scene.collisions() == set()
+    assert scene.robot_distance(5.0)[0] == pytest.approx(before)

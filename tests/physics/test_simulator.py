@@ -6,7 +6,7 @@ from factories.sims import plan_artifact, two_ply_case
 
 from pipeline.artifacts import DependenciesArtifact, PlanArtifact
 from pipeline.cell.model import load_cell
-from pipeline.cell.motion import hang_m, obstacle_top_m
+from pipeline.cell.motion import hang_m, held_bars, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.errors import Infeasible
 from pipeline.planning import solve
@@ -109,7 +109,7 @@ def test_team_moves_in_step_and_keeps_its_spacing_on_the_carry(case):
     z_max = max(kin["rob1"].fk(choreo.timelines["rob1"].q("rob1", t))[2, 3]
                 for t in np.linspace(place.start_s, place.end_s, 80))
     held = [g for g in assignment.ply("T1").options[0].grips]
-    assert z_max > top + hang_m(np.asarray(plies.plies[1].mesh.nodes_2d), held, [1800.0, 1800.0])
+    assert z_max > top + hang_m(np.asarray(plies.plies[1].mesh.nodes_2d), held_bars(held, cell))
 
 
 def test_a_motion_that_does_not_fit_its_slot_is_reported_and_played_late(case):
@@ -198,3 +198,35 @@ def test_simulation_failures_are_infeasible_with_one_line_naming_the_ply(case):
     assert (failed.action, failed.ply, failed.fault) == (pick, "S1", "no IK at the drop")
     assert failed.line() == "ply 'S1': action a0: no IK at the drop"
 
+
+
+@pytest.mark.slow
+def test_an_l_held_by_a_team_and_a_second_bar_lands_where_the_plybook_puts_it(tmp_path):
+    # an L of 1.6 × 1.6 m with an 0.8 × 0.8 m notch on the concave cylinder (R 2.2 m): two bars leave its
+    # leg unheld (a flap of 7 bending lengths, which folds); one robot's second bar holds it
+    import sys
+    from factories.cells import l_shape, make_plies
+    from factories.sims import PRODUCER
+    from pipeline.artifacts import AssignmentArtifact
+    from pipeline.cell.assign import assign
+    from pipeline.physics.grasps import rehearse_option
+
+    cell = load_cell()
+    plies = make_plies([l_shape(1600, 1600, 800, 800)])
+    result = assign(plies, cell, rehearse=rehearse_option)
+    (ply,) = result.plies
+    assert any(g.second_bar is not None for g in ply.options[0].grips)
+    X_CP = result.mold.X_CP
+    assignment = AssignmentArtifact(
+        schema="layup.assignment/1", producer=PRODUCER, inputs=[],
+        cell={"name": cell.name, "sha256": cell.sha256, "path": str(cell.path)}, robots=result.robots,
+        part_pose={"position": X_CP[:3, 3].tolist(), "rotation": X_CP[:3, :3].tolist()},
+        mold=result.mold.info(), plies=result.plies)
+    plan = plan_artifact(assignment, [("pick", "P1", 0, 1), ("place", "P1", 1, 2), ("return", "P1", 3, 1)])
+    run = simulate(plan, assignment, plies, cell, result.mold, unit_s=cell.spec.step_seconds)
+    (outcome,) = run.plies
+    assert outcome.placement_error_mm.mean < 2.0 and outcome.placement_error_mm.max < 5.0, outcome
+    assert outcome.folded_triangles == 0 and not outcome.breakaway
+    assert outcome.fibre_deviation_deg.max < 3.0
+    assert run.collisions == [] and run.overruns == []
+    assert run.min_robot_distance.value > cell.spec.clearance_mm

@@ -86,3 +86,12 @@ def test_a_robot_link_in_the_mold_fails_the_verdict():
     assert verdict.status == "failed"
     (reason,) = verdict.reasons
     assert reason.kind == "collision" and "with the mold" in reason.detail and "rob1/link_1" in reason.detail
+
+
+def test_a_ply_laid_on_others_is_judged_where_it_belongs_on_them():
+    # 2.4 mm off its Mesh_3D on the tool, which is the laminate under it: on the plies, 0.3 mm
+    stacked = _ply("A", mean=2.4, worst=3.1, placement_error_on_stack_mm=PlacementError(mean=0.3, max=0.9))
+    assert judge([stacked], [], [], ROBOTS).status == "ok"
+    off = _ply("A", mean=0.3, worst=0.9, placement_error_on_stack_mm=PlacementError(mean=2.4, max=6.0))
+    (reason,) = judge([off], [], [], ROBOTS).reasons
+    assert reason.kind == "placement" and "on the plies under it 2.4 mm mean, 6.0 mm max" in reason.detail

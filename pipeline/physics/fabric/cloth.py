@@ -35,6 +35,15 @@ SELF_CONTACT_EXCLUDED = 2.0
 """Pairs closer than this many self-contact distances in the flat pattern (neighbours) are not checked."""
 
 
+def under_footprint(uv_mm: np.ndarray, centre, axis, length_mm: float, width_mm: float) -> np.ndarray:
+    """Which of the flat points ``uv_mm`` (k, 2) lie under a rectangular footprint: ``centre`` (2,),
+    its long side ``length_mm`` along ``axis`` (2,), ``width_mm`` across; flat frame, mm."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    d = np.asarray(uv_mm, dtype=float) - np.asarray(centre, dtype=float)
+    return (np.abs(d @ a) <= 0.5 * length_mm + 1e-9) & (np.abs(d @ np.array([-a[1], a[0]])) <= 0.5 * width_mm + 1e-9)
+
+
 class Cloth:
     """A ply as particles. Attributes (read freely; write ``x``/``v`` only between steps):
 
@@ -159,36 +168,24 @@ class Cloth:
     # ---------------------------------------------------------------- grippers
 
     def grasp(self, key: str, X_WG: np.ndarray, center_uv_mm, axis_uv, length_mm: float,
-              width_mm: float) -> np.ndarray:
+              width_mm: float, more: Sequence[tuple] = ()) -> np.ndarray:
         """Pin the particles under a gripper's rectangular footprint; returns their indices.
 
         The footprint is centred at ``center_uv_mm`` (flat frame F, mm) with its long
-        side ``length_mm`` along ``axis_uv``. Particles already held by another grip are
-        left to it. If the footprint covers fewer than two particles (a narrow bar on a
-        coarse mesh) the nearest particle within one resolution of each point along its
-        centre line is taken. Their offsets in the gripper's frame G (``X_WG`` 4×4, metres;
-        the simulation passes the robot's TCP pose X_CT) are remembered.
+        side ``length_mm`` along ``axis_uv``; ``more``: further footprints of the same gripper
+        along the same axis, ``(centre, length_mm, width_mm)`` each (a second bar on its tool).
+        Particles already held by another grip are left to it. If a footprint covers fewer than
+        two particles (a narrow bar on a coarse mesh) the nearest particle within one resolution
+        of each point along its centre line is taken. Their offsets in the gripper's frame G
+        (``X_WG`` 4×4, metres; the simulation passes the robot's TCP pose X_CT) are remembered.
         """
         if key in self._grips:
             raise ValueError(f"gripper {key!r} already holds the ply")
-        c = np.asarray(center_uv_mm, dtype=float)
         a = np.asarray(axis_uv, dtype=float)
         a = a / np.linalg.norm(a)
-        b = np.array([-a[1], a[0]])
-        d = self.uv_mm - c
-        free = self._pinned_by < 0
-        inside = (np.abs(d @ a) <= 0.5 * length_mm + 1e-9) & (np.abs(d @ b) <= 0.5 * width_mm + 1e-9) & free
-        idx = np.flatnonzero(inside)
-        if idx.size < 2:
-            reach = self.resolution_mm or float(np.median(self.rest_m) * 1000.0)
-            n = max(2, int(math.ceil(length_mm / (0.5 * reach))) + 1)
-            line = c + np.linspace(-0.5 * length_mm, 0.5 * length_mm, n)[:, None] * a
-            cand = np.flatnonzero(free)
-            if cand.size:
-                dist = np.linalg.norm(self.uv_mm[cand][None, :, :] - line[:, None, :], axis=2)
-                near = np.argmin(dist, axis=1)
-                ok = dist[np.arange(n), near] <= reach
-                idx = np.union1d(idx, cand[near[ok]])
+        idx = np.zeros(0, dtype=int)
+        for centre, length, width in [(center_uv_mm, length_mm, width_mm), *more]:
+            idx = np.union1d(idx, self._footprint(np.asarray(centre, dtype=float), a, length, width))
         if idx.size == 0:
             raise ValueError(f"gripper {key!r}: its footprint covers no particle of the ply")
         X_WG = np.asarray(X_WG, dtype=float)
@@ -201,6 +198,23 @@ class Cloth:
         self.w[idx] = 0.0
         self.v[idx] = 0.0
         self._update_pins()
+        return idx
+
+    def _footprint(self, c: np.ndarray, a: np.ndarray, length_mm: float, width_mm: float) -> np.ndarray:
+        """The free particles under one footprint (centre ``c``, unit axis ``a``, flat mm; see `grasp`)."""
+        free = self._pinned_by < 0
+        inside = under_footprint(self.uv_mm, c, a, length_mm, width_mm) & free
+        idx = np.flatnonzero(inside)
+        if idx.size < 2:
+            reach = self.resolution_mm or float(np.median(self.rest_m) * 1000.0)
+            n = max(2, int(math.ceil(length_mm / (0.5 * reach))) + 1)
+            line = c + np.linspace(-0.5 * length_mm, 0.5 * length_mm, n)[:, None] * a
+            cand = np.flatnonzero(free)
+            if cand.size:
+                dist = np.linalg.norm(self.uv_mm[cand][None, :, :] - line[:, None, :], axis=2)
+                near = np.argmin(dist, axis=1)
+                ok = dist[np.arange(n), near] <= reach
+                idx = np.union1d(idx, cand[near[ok]])
         return idx
 
     def _next_grip_id(self) -> int:
