@@ -454,12 +454,13 @@ def with_second_bar(form: PlyForm, cand: Candidate, material: MaterialProps, cel
     leave none, or when no second bar shortens it by a bending length.
 
     For each grip whose robot has a second bar, each side of it and each distance within the slide's
-    ``reach_mm`` (every `SECOND_BAR_COARSE_MM`, then every `SECOND_BAR_STEP_MM` near the best): the bar parallel to the grip's, moved along it onto the
-    most material (`place_on_material`), on material (`coverage_fault`), at least
-    `SECOND_BAR_PARTNER_MM` from every other grip's line, within the bar rules (`second_bar_fault`,
-    at the grip: the form is single-curved); distances beyond the ply are not tried. Of those, the one that leaves the shortest flap (to 5 mm), the nearest its
-    first bar among equals. Whether the second bar settles onto the form within its stroke and swivel
-    is for the poses (`pipeline.cell.poses`) to say."""
+    ``reach_mm`` and the ply (every `SECOND_BAR_COARSE_MM`, then every `SECOND_BAR_STEP_MM` near the
+    best): the bar parallel to the grip's, moved along it onto the most material
+    (`place_on_material`), on material (`coverage_fault`), at least `SECOND_BAR_PARTNER_MM` from every
+    other grip's line, within the bar rules (`second_bar_fault`, at the grip: the form is
+    single-curved). Of those, the one that leaves the shortest flap (to 5 mm), the nearest its first
+    bar among equals. Whether the second bar settles onto the form within its stroke and swivel is
+    for the poses (`pipeline.cell.poses`) to say."""
     flap = unheld_flap_mm(form, cand)
     if cand.second is not None or flap <= rules.allowed_overhang_mm(material, cell.spec.assign):
         return None
@@ -540,20 +541,19 @@ def second_bar_spares(form: PlyForm, robots: list[RobotSpec], material: Material
                 faults.append(fault)
                 continue
             edge = float(np.clip(spec.rim_inset * form.rect_short, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))
-            found = []
+            found = None
             for sign in (-1.0, 1.0):
                 along, nominal = rim_line(form, form.long_dir, sign, form.rect_short, edge, g.length_mm)
                 centre = on_the_rim(form, nominal, along, g, form.rect_long, form.rect_short, sign, cell)
                 if isinstance(centre, str):
                     continue
-                base = Candidate([robot.name], [g], [centre], [along.copy()], tag=SPARE_TAG)
-                held = with_second_bar(form, base, material, cell)
+                held = with_second_bar(form, Candidate([robot.name], [g], [centre], [along.copy()], tag=SPARE_TAG),
+                                       material, cell)
                 if held is not None and unheld_flap_mm(form, held) <= overhang:
-                    held.layout = SECOND_SPARE_LAYOUT
-                    found.append(held)
+                    held.layout, found = SECOND_SPARE_LAYOUT, held
                     break
-            if found:
-                candidates.append(found[0])
+            if found is not None:
+                candidates.append(found)
                 break
             faults.append(f"{name} and its second bar {second.name}: no rim of the ply where both hold it")
     return candidates, faults

@@ -88,7 +88,8 @@ class HeldBar:
     along the bar, z into the material): the bar carries its pins, straight, from the one to the
     other until its drop descent bends them onto the form, as the robots carry them (None: the
     pins come to their places on the form already bent, and a team's lay-down runs straight from
-    grip to grip)."""
+    grip to grip); ``second``: the robot's second bar on the same tool, parallel (its centre (2,)
+    mm, length, width), whose pins are held with the bar's."""
 
     grip_point_2d: tuple[float, float]
     grip_axis_2d: tuple[float, float]
