@@ -128,7 +128,7 @@ class SecondBarSpec(Spec):
     @model_validator(mode="after")
     def _reach(self):
         if not 0 < self.reach_mm[0] <= self.reach_mm[1]:
-            raise ValueError("reach_mm must be [min, max] with 0 < min <= max")
+            raise ValueError("reach_mm must be a least and a largest distance, 0 < least <= largest")
         return self
 
 

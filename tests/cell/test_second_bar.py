@@ -112,3 +112,12 @@ def test_a_cell_naming_a_second_bar_the_library_does_not_have_is_refused(tmp_pat
     (tmp_path / "urdf").symlink_to(cell.path.parent / "urdf")
     with pytest.raises(BadInput, match=r"robots\.0\.second_bar\.gripper: 'SV-9999' is not in"):
         load_cell(tmp_path / "cell.yaml")
+
+
+def test_a_second_bar_whose_reach_is_not_a_range_is_refused(tmp_path, cell):
+    text = cell.path.read_text().replace("reach_mm: [150, 1100]", "reach_mm: [900, 100]", 1)
+    (tmp_path / "cell.yaml").write_text(text.replace("gripper_library: grippers.yaml",
+                                                     f"gripper_library: {cell.path.parent / 'grippers.yaml'}"))
+    (tmp_path / "urdf").symlink_to(cell.path.parent / "urdf")
+    with pytest.raises(BadInput, match=r"robots\.0\.second_bar: .*reach_mm must be a least and a largest distance"):
+        load_cell(tmp_path / "cell.yaml")
