@@ -17,7 +17,8 @@ its mechanics, without robots:
    bars (so nothing of it is in the form yet), and left to swing in `SWING_S`; each bar holds its
    pins straight, as on the table, turned with its TCP from the pick rotation to the drop
    rotation, as the robots carry it (two straight bars on different slopes of a curved form,
-   oblique to its axis, pitch against each other and pull the fabric between them apart);
+   oblique to its axis, pitch against each other and pull the fabric between them apart); a team's
+   second bar on the line between the two bars, as the simulation holds it;
 4. lowered at `LOWER_M_S` to `APPROACH_M` above where the drop begins (the carry coming down to
    the drop approach pose), then in `DESCENT_S` one bar straight onto its place (a deformable bar
    bending onto the form on the way, as in the simulation) and so a team, or, in a cell with
@@ -53,6 +54,7 @@ from pipeline.geometry.pose import apply, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
 from pipeline.physics.fabric import Cloth, FabricMaterial, under_footprint
+from pipeline.physics.plies import on_the_line
 
 
 @dataclass(frozen=True)
@@ -143,6 +145,26 @@ def _sustained(values: list[float]) -> float:
     if len(v) < 2:
         return float(v.max(initial=0.0))
     return float(np.minimum(v[:-1], v[1:]).max())
+
+
+def _second_bars_on_the_line(groups: list[np.ndarray], bars: Sequence[HeldBar], pins: list[np.ndarray],
+                             uv_mm: np.ndarray) -> None:
+    """In a team's pin groups (``groups``, one (k, 3) per bar, changed in place), each second bar's
+    pins moved onto the line between the two bars at their drop rotations (`plies.on_the_line`), as
+    the simulation holds it; one robot's two bars are one rigid tool, and without rotations nothing moves."""
+    if len(bars) != 2:
+        return
+    for k, bar in enumerate(bars):
+        other = bars[1 - k]
+        if bar.second is None or bar.drop_R_C is None or other.drop_R_C is None:
+            continue
+        on_second = under_footprint(uv_mm[pins[k]], bar.second[0], bar.grip_axis_2d, *bar.second[1:])
+        flat = [uv_mm[pins[k][~on_second]].mean(axis=0), uv_mm[pins[k][on_second]].mean(axis=0),
+                uv_mm[pins[1 - k]].mean(axis=0)]
+        groups[k][on_second] = on_the_line(groups[k][on_second], groups[k][~on_second].mean(axis=0),
+                                           groups[1 - k].mean(axis=0), np.asarray(bar.drop_R_C, float),
+                                           np.asarray(other.drop_R_C, float), flat, bar.grip_axis_2d,
+                                           [bar.width_mm, bar.second[2], other.width_mm])
 
 
 def _carried(bar: HeldBar, flat: np.ndarray, picked: np.ndarray, thickness_m: float) -> Optional[np.ndarray]:
@@ -239,17 +261,12 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     # (`pipeline.physics.plies.PlyState.drive`): two straight bars at the drop rotations of an
     # oblique lie on a curved form pull the fabric between them apart where the form twists
     carried = [_carried(bar, flat, p, material.thickness_m) for bar, flat, p in zip(bars, on_table, picked)]
-    for bar, idx, held, place in zip(bars, pins, carried, places):
-        if bar.second is not None and held is not None and len(bars) > 1:
-            # a team's second bar holds itself where the fabric between it and the other robot's bar
-            # lies as on the form (`pipeline.physics.plies.PlyState._second_bar_targets`); one robot's
-            # two bars are one rigid tool
-            on_second = under_footprint(cloth.uv_mm[idx], bar.second[0], bar.grip_axis_2d, *bar.second[1:])
-            held[on_second] = place[on_second]
     start = [p if c is None else c + (s - p) for c, s, p in zip(carried, stages[0], places)]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
     high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, spacing_m)
     above = _at_spacing([p + APPROACH_M * normal for p in start], dropped, spacing_m)
+    for stage in (high, above):   # a team's second bar keeps to the line between the two bars, as the robots carry it
+        _second_bars_on_the_line(stage, bars, pins, cloth.uv_mm)
     R, t = _fit(np.concatenate(lifted), np.concatenate(high))    # the hanging ply clear of the form
     cloth.move_rigidly(R, t)
     moved = [p @ R.T + t for p in lifted]

@@ -41,6 +41,46 @@ where a flap meets the form (measured on issue 12's corpus: 6.2 % for 16 ms, 0.1
 side). The coarse rehearsal counts them alike (`pipeline.physics.grasps._sustained`)."""
 
 
+def on_the_line(held: np.ndarray, main: np.ndarray, other: np.ndarray, R_main: np.ndarray, R_other: np.ndarray,
+                flat: list[np.ndarray], axis_2d, widths_mm: list[float]) -> np.ndarray:
+    """A team's second bar's pins ``held`` (k, 3) m moved onto the straight line between the inner
+    edges of its robot's bar (pins' centre ``main`` (3,), TCP rotation ``R_main``) and the other
+    robot's (``other``, ``R_other``), each edge half its width from the centre along its TCP's y (its
+    tilt), the second bar's width along the line, as far along it as the flat ply has it, the slack
+    of the two hammocks beside it shared in proportion to their flat lengths; along its own axis (the
+    TCP's x) as carried. ``flat``: the flat centres (2,) mm of the robot's bar's pins, the second
+    bar's and the other bar's; ``axis_2d``: the bars' flat axis; ``widths_mm``: the three bars' widths.
+    (`pipeline.physics.plies.PlyState._second_bar_targets`; the rehearsal carries it so too.)"""
+    axis = np.asarray(axis_2d, float)
+    across = np.array([-axis[1], axis[0]]) / np.linalg.norm(axis)
+    position = [float(np.asarray(f, float) @ across) for f in flat]
+    sign = 1.0 if position[2] >= position[0] else -1.0
+    half = [0.5 * w for w in widths_mm]
+    gaps = [max(sign * (position[1] - position[0]) - half[0] - half[1], 0.0) / 1000.0,
+            max(sign * (position[2] - position[1]) - half[1] - half[2], 0.0) / 1000.0]
+    bar = R_main[:, 0]
+    across_bar = np.eye(3) - np.outer(bar, bar)     # the plane across the bar: where the hammocks hang
+    towards = other - main
+    edges = []
+    for centre, R, half_mm, direction in ((main, R_main, half[0], towards), (other, R_other, half[2], -towards)):
+        y = R[:, 1] - (R[:, 1] @ R[:, 0]) * R[:, 0]
+        y = y if y @ direction >= 0 else -y
+        edges.append(across_bar @ (centre - main + half_mm / 1000.0 * y / max(float(np.linalg.norm(y)), 1e-12)))
+    line = edges[1] - edges[0]
+    length = float(np.linalg.norm(line))
+    w = line / max(length, 1e-12)
+    slack = sum(gaps) + 2.0 * half[1] / 1000.0 - length
+    first = gaps[0] - slack * gaps[0] / max(sum(gaps), 1e-12)
+    now = held.mean(axis=0)
+    centre = main + edges[0] + (first + half[1] / 1000.0) * w + ((now - main) @ bar) * bar
+    # its width along the line: turned about its own axis (the TCP's x) from the TCP's y
+    y = R_main[:, 1]
+    angle = float(np.arctan2(np.cross(y, w) @ bar, y @ w))
+    if abs(angle) > 0.5 * np.pi:                  # the bar is symmetric across its width
+        angle -= np.sign(angle) * np.pi
+    return (held - now) @ Rotation.from_rotvec(angle * bar).as_matrix().T + centre
+
+
 class Held(NamedTuple):
     """How a robot holds a ply: its `Grip` in the chosen option, the gripper, the second bar's
     gripper (None without one) and what the two hold together (`Cell.holding_force_N`)."""
@@ -152,38 +192,12 @@ class PlyState:
         its robot's bar (centre ``main``) and ``partner``'s (centre ``other``); see `_second_bar_targets`."""
         grips, uv = self.cloth.grips, self.cloth.uv_mm
         on_second = self.second_pins[robot]
-        axis = np.asarray(self.grips[robot].grip.grip_axis_2d or (1.0, 0.0), float)
-        across = np.array([-axis[1], axis[0]])
-        flat = [float(uv[grips[robot][~on_second]].mean(axis=0) @ across),
-                float(uv[grips[robot][on_second]].mean(axis=0) @ across),
-                float(uv[grips[partner]].mean(axis=0) @ across)]
-        sign = 1.0 if flat[2] >= flat[0] else -1.0
-        half = [0.5 * self.grips[robot].gripper.width_mm, 0.5 * self.grips[robot].second.width_mm,
-                0.5 * self.grips[partner].gripper.width_mm]
-        gaps = [max(sign * (flat[1] - flat[0]) - half[0] - half[1], 0.0) / 1000.0,
-                max(sign * (flat[2] - flat[1]) - half[1] - half[2], 0.0) / 1000.0]
-        bar = X_CT[robot][:3, 0]
-        across_bar = np.eye(3) - np.outer(bar, bar)     # the plane across the bar: where the hammocks hang
-        towards = other - main
-        edges = []
-        for centre, X, half_mm, direction in ((main, X_CT[robot], half[0], towards), (other, X_CT[partner], half[2], -towards)):
-            y = X[:3, 1] - (X[:3, 1] @ X[:3, 0]) * X[:3, 0]
-            y = y if y @ direction >= 0 else -y
-            edges.append(across_bar @ (centre - main + half_mm / 1000.0 * y / max(float(np.linalg.norm(y)), 1e-12)))
-        line = edges[1] - edges[0]
-        length = float(np.linalg.norm(line))
-        w = line / max(length, 1e-12)
-        slack = sum(gaps) + 2.0 * half[1] / 1000.0 - length
-        first = gaps[0] - slack * gaps[0] / max(sum(gaps), 1e-12)
-        now = held.mean(axis=0)
-        centre = main + edges[0] + (first + half[1] / 1000.0) * w + ((now - main) @ bar) * bar   # along its axis: as carried
-        # the bar's width along the line: turned about its own axis (its TCP's x) from its TCP's y
-        y = X_CT[robot][:3, 1]
-        angle = float(np.arctan2(np.cross(y, w) @ bar, y @ w))
-        if abs(angle) > 0.5 * np.pi:                  # the bar is symmetric across its width
-            angle -= np.sign(angle) * np.pi
-        turn = Rotation.from_rotvec(angle * bar).as_matrix()
-        return (held - now) @ turn.T + centre
+        flat = [uv[grips[robot][~on_second]].mean(axis=0), uv[grips[robot][on_second]].mean(axis=0),
+                uv[grips[partner]].mean(axis=0)]
+        widths = [self.grips[robot].gripper.width_mm, self.grips[robot].second.width_mm,
+                  self.grips[partner].gripper.width_mm]
+        return on_the_line(held, main, other, X_CT[robot][:3, :3], X_CT[partner][:3, :3], flat,
+                           self.grips[robot].grip.grip_axis_2d or (1.0, 0.0), widths)
 
     def release(self, robot: str, time_s: float) -> None:
         """``robot`` lets go; once nobody holds the ply it settles."""
