@@ -253,34 +253,24 @@ class Scene:
     def collisions(self) -> set[tuple[str, str]]:
         """Pairs of readable names (``"rob1/link_3"``, ``"mold"``) in contact now.
 
-        Checked: robot–robot (every link, a second bar out on its slide too), robot–mold and robot–table (every link but the
-        gripper tooling, which presses the ply onto the table and the form by design — it is a
-        deformable bar and the ply lies between), robot–floor (a link's bounding box below z = 0;
-        the rail and carriage sit on the floor).
+        Checked: robot–robot (every link, a second bar out on its slide too), robot–mold and
+        robot–table (every link but the gripper tooling, which presses the ply onto the table and
+        the form by design — it is a deformable bar and the ply lies between), robot–floor (a link's
+        bounding box below z = 0; the rail and carriage sit on the floor).
         """
         c = self.client
         pybullet.performCollisionDetection(physicsClientId=c)
         found: set[tuple[str, str]] = set()
         robots = list(self.robots.values())
 
-        def scan(a: RobotBody, other: int, skip_a: set[int]):
-            for point in pybullet.getContactPoints(bodyA=a.body, bodyB=other, physicsClientId=c):
-                if point[8] > -PENETRATION_M or point[3] in skip_a:
-                    continue
-                names = sorted((self.link_name(a.body, point[3]), self.link_name(other, point[4])))
-                found.add((names[0], names[1]))
-
         for i, a in enumerate(robots):
-            for b in robots[i + 1 :]:
-                scan(a, b.body, set())
-                for x in self.bodies_of(a.name)[1:]:   # a second bar: against the other robot and its second bar
+            for b in robots[i + 1 :]:   # every body of each, a second bar out on its slide too
+                for x in self.bodies_of(a.name):
                     for y in self.bodies_of(b.name):
-                        self._scan_bodies(x, y, found)
-                for y in self.bodies_of(b.name)[1:]:
-                    self._scan_bodies(a.body, y, found)
-            scan(a, self.table, a.gripper_links)
+                        self._contacts(x, y, found)
+            self._contacts(a.body, self.table, found, skip=a.gripper_links)
             if self.mold is not None:
-                scan(a, self.mold, a.gripper_links)
+                self._contacts(a.body, self.mold, found, skip=a.gripper_links)
             for link in a.link_names:
                 if link not in a.mount_links:
                     low = pybullet.getAABB(a.body, link, physicsClientId=c)[0][2]
@@ -288,17 +278,18 @@ class Scene:
                         found.add((self.link_name(a.body, link), "floor"))
         return found
 
-    def _scan_bodies(self, x: int, y: int, found: set[tuple[str, str]]) -> None:
-        """Add to ``found`` the contacts between the bodies ``x`` and ``y`` (every link of each)."""
+    def _contacts(self, x: int, y: int, found: set[tuple[str, str]], skip: set[int] = frozenset()) -> None:
+        """Add to ``found`` the contacts between the bodies ``x`` and ``y`` deeper than `PENETRATION_M`
+        (every link of each but ``x``'s links ``skip``)."""
         for point in pybullet.getContactPoints(bodyA=x, bodyB=y, physicsClientId=self.client):
-            if point[8] <= -PENETRATION_M:
+            if point[8] <= -PENETRATION_M and point[3] not in skip:
                 names = sorted((self.link_name(x, point[3]), self.link_name(y, point[4])))
                 found.add((names[0], names[1]))
 
     def robot_distance(self, cap_m: float) -> Optional[tuple[float, str, str]]:
         """The smallest distance (m) between the bodies of any two robots, every link included (the
-        gripper and a second bar out on its slide too), with the two links' names (``"rob1/link_6"``): ``getClosestPoints`` between the
-        robots' bodies, which only looks ``cap_m`` far. None when no two robots come within
+        gripper and a second bar out on its slide too), with the two links' names (``"rob1/link_6"``):
+        ``getClosestPoints`` between the robots' bodies, which only looks ``cap_m`` far. None when no two robots come within
         ``cap_m`` of each other (or the cell has fewer than two robots); negative when links
         interpenetrate (by that much)."""
         c = self.client
