@@ -186,11 +186,22 @@ def unheld_flap_mm(form: PlyForm, cand: Candidate) -> float:
     the hull hangs between grips (a team's hammock) or lies under one; outside it, it is a
     cantilever that ``grippers.size_fault``'s bending-length rule bounds for rectangles, but a
     ply's shape (an L's leg) may still leave a longer one."""
-    held = shapely.union_all([
-        footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon) for c, a, g in cand.footprints()
-    ]).convex_hull
-    outline = shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
-    return float(shapely.distance(outline, held).max())
+    return longest_flap_mm(flap_outline(form), held_on_ply(form, cand.footprints()))
+
+
+def held_on_ply(form: PlyForm, bars) -> shapely.Geometry:
+    """The part of the ply under ``bars`` ((centre (2,), axis (2,), gripper) each, flat mm)."""
+    return shapely.union_all([footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon) for c, a, g in bars])
+
+
+def flap_outline(form: PlyForm) -> np.ndarray:
+    """The ply's outline as points every 20 mm, where `longest_flap_mm` measures."""
+    return shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
+
+
+def longest_flap_mm(outline: np.ndarray, held: shapely.Geometry) -> float:
+    """The largest distance (mm) from the ``outline`` points to the convex hull of ``held`` (`unheld_flap_mm`)."""
+    return float(shapely.distance(outline, held.convex_hull).max())
 
 
 # --------------------------------------------------------------------------- one robot
@@ -333,7 +344,7 @@ def team_candidate(
     sideways = np.array([-direction[1], direction[0]])
     centres, axes = [], []
     for sign, g in zip((-1.0, 1.0), gs):
-        edge = float(np.clip(inset * span, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))  # the bar within the rim
+        edge = rim_edge_mm(g, span, overhang, inset)
         along, nominal = rim_line(form, direction, sign, span, edge, g.length_mm)
         kappa = form.curvatures(nominal, along)
         if rules.curvature_fault(g, *kappa, length, cell.spec.assign):  # too curved along the rim: the side then
@@ -354,6 +365,12 @@ def team_candidate(
     spacing = float(np.linalg.norm(centres[0] - centres[1]))  # between the grip lines, before the stagger
     form.prefetch(staggered)
     return Candidate([a, b], list(gs), staggered, axes, spacing, TEAM_LAYOUTS[across], ACROSS_TAG if across else "")
+
+
+def rim_edge_mm(g: GripperSpec, span: float, overhang: float, inset: float) -> float:
+    """How far in from its rim a bar's centre line lies: ``inset`` × ``span``, but no further than
+    leaves ``overhang`` beyond the bar, and never less than half the bar's width (it stays within the rim)."""
+    return float(np.clip(inset * span, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))
 
 
 def on_the_rim(form: PlyForm, nominal: np.ndarray, along: np.ndarray, g: GripperSpec, length: float, span: float,
@@ -464,9 +481,7 @@ def with_second_bar(form: PlyForm, cand: Candidate, material: MaterialProps, cel
     flap = unheld_flap_mm(form, cand)
     if cand.second is not None or flap <= rules.allowed_overhang_mm(material, cell.spec.assign):
         return None
-    held = shapely.union_all([footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon)
-                              for c, a, g in cand.footprints()])
-    outline = shapely.points(np.asarray(form.polygon.exterior.segmentize(20.0).coords))
+    held, outline = held_on_ply(form, cand.footprints()), flap_outline(form)
     coords = np.asarray(form.polygon.exterior.coords)
     best = None
     for k, robot in enumerate(cand.robots):
@@ -489,8 +504,7 @@ def with_second_bar(form: PlyForm, cand: Candidate, material: MaterialProps, cel
             if coverage_fault(g, coverage, cell) or any(
                     abs(float((centre - c) @ np.array([-a[1], a[0]]))) < SECOND_BAR_PARTNER_MM for c, a in others):
                 return None
-            bar = footprint(centre, axis, g.length_mm, g.width_mm).intersection(form.polygon)
-            left = float(shapely.distance(outline, shapely.union(held, bar).convex_hull).max())   # `unheld_flap_mm`
+            left = longest_flap_mm(outline, shapely.union(held, held_on_ply(form, [(centre, axis, g)])))
             return (round(left / 5.0), distance), Candidate(cand.robots, cand.grippers, cand.centres, cand.axes,
                                                             cand.spacing_mm, cand.layout, cand.tag, SecondGrip(k, g, centre))
 
@@ -540,7 +554,7 @@ def second_bar_spares(form: PlyForm, robots: list[RobotSpec], material: Material
             if fault:
                 faults.append(fault)
                 continue
-            edge = float(np.clip(spec.rim_inset * form.rect_short, 0.5 * g.width_mm, 0.5 * g.width_mm + overhang))
+            edge = rim_edge_mm(g, form.rect_short, overhang, spec.rim_inset)
             found = None
             for sign in (-1.0, 1.0):
                 along, nominal = rim_line(form, form.long_dir, sign, form.rect_short, edge, g.length_mm)

@@ -105,19 +105,22 @@ def test_one_robot_s_two_bars_are_the_spare_of_a_ply_too_wide_for_one_bar(cell):
     assert not any(o.spare for o in without.options)
 
 
-def test_a_cell_naming_a_second_bar_the_library_does_not_have_is_refused(tmp_path, cell):
-    text = cell.path.read_text().replace("second_bar: {gripper: SV-1800", "second_bar: {gripper: SV-9999", 1)
+def edited_cell(tmp_path, cell: Cell, old: str, new: str):
+    """The path of a copy of ``cell``'s file with ``old`` replaced by ``new`` (its library and URDFs where they are)."""
+    text = cell.path.read_text().replace(old, new, 1)
     (tmp_path / "cell.yaml").write_text(text.replace("gripper_library: grippers.yaml",
                                                      f"gripper_library: {cell.path.parent / 'grippers.yaml'}"))
     (tmp_path / "urdf").symlink_to(cell.path.parent / "urdf")
+    return tmp_path / "cell.yaml"
+
+
+def test_a_cell_naming_a_second_bar_the_library_does_not_have_is_refused(tmp_path, cell):
+    path = edited_cell(tmp_path, cell, "second_bar: {gripper: SV-1800", "second_bar: {gripper: SV-9999")
     with pytest.raises(BadInput, match=r"robots\.0\.second_bar\.gripper: 'SV-9999' is not in"):
-        load_cell(tmp_path / "cell.yaml")
+        load_cell(path)
 
 
 def test_a_second_bar_whose_reach_is_not_a_range_is_refused(tmp_path, cell):
-    text = cell.path.read_text().replace("reach_mm: [150, 1100]", "reach_mm: [900, 100]", 1)
-    (tmp_path / "cell.yaml").write_text(text.replace("gripper_library: grippers.yaml",
-                                                     f"gripper_library: {cell.path.parent / 'grippers.yaml'}"))
-    (tmp_path / "urdf").symlink_to(cell.path.parent / "urdf")
+    path = edited_cell(tmp_path, cell, "reach_mm: [150, 1100]", "reach_mm: [900, 100]")
     with pytest.raises(BadInput, match=r"robots\.0\.second_bar: .*reach_mm must be a least and a largest distance"):
-        load_cell(tmp_path / "cell.yaml")
+        load_cell(path)
