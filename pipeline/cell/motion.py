@@ -49,6 +49,16 @@ TURN_COST_M_PER_RAD = 0.4
 rail (`ActionMotions._reach`) per radian turned (turning the wrist costs time)."""
 SWING_SAMPLES = 6
 """Waypoints per leg of a swing to or from the parked pose (`ActionMotions._swings`)."""
+TEAM_SWING_MARGIN_M, BAR_SAMPLE_M = 0.3, 0.1
+"""A team travels its rails before it swings (`ActionMotions._swings`) where its bars, sampled every
+`BAR_SAMPLE_M` along them, would come closer than the cell's clearance and this margin (the arms
+and the bars' widths) on the straight swing."""
+BAR_CHECK_SAMPLES = 60
+"""Points along a team's swing at which `ActionMotions._bars_apart_m` measures its bars."""
+TEAM_TRAVEL_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
+"""The shares of its rail travel a team's carriages make before the arms swing, tried in turn
+(`ActionMotions._swings`): the least that keeps the bars apart (travelling costs time: the arm
+no longer swings while the carriage travels)."""
 MOLD_MESH_EDGE_MM = 60.0
 """Edge length of the mold's solid mesh: the simulation's mold body, whose top the carry clears."""
 HELD_ACCELERATION_SCALE = 0.35
@@ -394,7 +404,10 @@ class ActionMotions:
     `hang_m`) `TRAVEL_CLEARANCE_M` above the mold and the table. Return: straight sideways
     towards the robot's own rail, then a joint move to its `parked` pose at the table (where every
     robot also starts); a pick begins with the reverse (joint move to beside the table, straight
-    in), so the long gripper bars turn only away from where the other robots work. A team's robots
+    in), so the long gripper bars turn only away from where the other robots work; a team whose bars
+    would meet on that joint move (two robots parked side by side, bound for grips far apart along
+    the rails) first travels its rails with the arms parked, as far as keeps them apart
+    (`TEAM_TRAVEL_SHARES`). A team's robots
     share one toppra parameterisation of their stacked joint paths (same path parameter at the same
     waypoints), so they move in step at the slower one's pace.
 
@@ -495,25 +508,53 @@ class ActionMotions:
     def _swings(self, name: str, robots, q_from: dict[str, np.ndarray], q_to: dict[str, np.ndarray]) -> Segment:
         """The robots' swings (`_swing`) from ``q_from`` to ``q_to`` as one segment ``name``: each
         leg a straight joint line, densely sampled so that the timing's spline keeps to it (through
-        the three waypoints alone it would overshoot the turn) without stopping at the corner."""
-        paths = {}
-        for r in robots:
-            legs = self._swing(r, q_from[r], q_to[r])
-            dense = [legs[0][None]]
+        the three waypoints alone it would overshoot the turn) without stopping at the corner. A
+        team whose gripper bars would come within `TEAM_SWING_MARGIN_M` beyond the cell's clearance
+        of each other (`_bars_apart_m`) on those lines travels its rails first, the least share of the
+        way of `TEAM_TRAVEL_SHARES` that keeps them apart (``travel`` of `_swing`): two robots parked side by side at the table that head for grips far apart
+        along the rails pass each other, and an arm swinging in while its carriage travels sweeps
+        its bar past the other's."""
+        def dense(legs: np.ndarray) -> np.ndarray:
+            out = [legs[0][None]]
             for p, q in zip(legs[:-1], legs[1:]):
                 if np.max(np.abs(q - p)) > 1e-9:
-                    dense.append(p[None] + np.linspace(0.0, 1.0, SWING_SAMPLES)[1:, None] * (q - p)[None])
-            paths[r] = np.concatenate(dense)
+                    out.append(p[None] + np.linspace(0.0, 1.0, SWING_SAMPLES)[1:, None] * (q - p)[None])
+            return np.concatenate(out)
+
+        least = self.cell.spec.clearance_mm / 1000.0 + TEAM_SWING_MARGIN_M
+        for travel in TEAM_TRAVEL_SHARES if len(robots) > 1 else (0.0,):
+            paths = {r: dense(self._swing(r, q_from[r], q_to[r], travel)) for r in robots}
+            if travel == TEAM_TRAVEL_SHARES[-1] or self._bars_apart_m(robots, paths) >= least:
+                break
         return self._timed(name, robots, paths)
 
-    def _swing(self, robot: str, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+    def _bars_apart_m(self, robots, paths: dict[str, np.ndarray]) -> float:
+        """The least distance (m) between the robots' gripper bars (each its longest mounted
+        gripper's length along its TCP's x, sampled every `BAR_SAMPLE_M`) along their joint ``paths``
+        (at `BAR_CHECK_SAMPLES` points at least, linear between the waypoints), paired as `_stack` pairs them."""
+        count = max([len(paths[r]) for r in robots] + [BAR_CHECK_SAMPLES])
+        bars = {}
+        for r in robots:
+            path = paths[r] if len(paths[r]) == count else _resample(paths[r], count)
+            s = np.linspace(-0.5, 0.5, max(2, int(np.ceil(self.bar_m[r] / BAR_SAMPLE_M)) + 1)) * self.bar_m[r]
+            X = [self.kin[r].fk(q) for q in path]
+            bars[r] = np.stack([X_CT[:3, 3][None] + s[:, None] * X_CT[:3, 0][None] for X_CT in X])  # (count, k, 3)
+        best = np.inf
+        for i, a in enumerate(robots):
+            for b in robots[i + 1:]:
+                gap = np.linalg.norm(bars[a][:, :, None, :] - bars[b][:, None, :, :], axis=-1)
+                best = min(best, float(gap.min()))
+        return best
+
+    def _swing(self, robot: str, q_from: np.ndarray, q_to: np.ndarray, travel: float = 0.0) -> np.ndarray:
         """Joint waypoints (3, 7) of a swing from or to the parked pose: where one end is parked,
         the gripper bar turns there first (A6 alone, over the robot's own rail), to the A6 from
         which the straight joint move to the other end keeps the bar most nearly along the rail
         (`_reach`: a long bar swung across sweeps over the table's middle, where the other robots
         work; two robots of a team swing mirrored and would meet there), against the turn
-        (`TURN_COST_M_PER_RAD`). Neither end parked: a straight move (the middle waypoint repeats
-        an end)."""
+        (`TURN_COST_M_PER_RAD`); with ``travel`` (a share), the carriage travels that share of the
+        way to the other end's axis position as the bar turns, the arm still parked, before the joint move. Neither end
+        parked: a straight move (the middle waypoint repeats an end)."""
         home = self.home[robot]
         if np.allclose(q_from, home):
             other, reverse = q_to, False
@@ -527,10 +568,14 @@ class ActionMotions:
         for a6 in np.linspace(lim.lower[6], lim.upper[6], 73):
             turned = home.copy()
             turned[6] = a6
-            sweep = max(self._reach(robot, turned + f * (other - turned)) for f in s)
+            start = turned.copy()
+            start[0] += travel * (other[0] - home[0])
+            sweep = max(self._reach(robot, start + f * (other - start)) for f in s)
             cost = sweep + TURN_COST_M_PER_RAD * abs(a6 - home[6])
             if cost < best_cost:
                 best, best_cost = turned, cost
+        if travel > 0.0:   # the bar turns as the carriage travels: both over the robot's own rail
+            best[0] += travel * (other[0] - home[0])
         path = [home, best, other]
         return np.stack(path[::-1] if reverse else path)
 

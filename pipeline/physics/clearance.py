@@ -306,12 +306,19 @@ class ConflictTimer:
         return self.world.add_box(X_TB, np.maximum(0.5 * (hi - lo), 0.005))
 
     def tracks(self, job: str, option: JobOption) -> dict[str, Track]:
-        """The option's ``pick``, ``carry`` and ``wait`` tracks (raises `MotionError`)."""
+        """The option's ``pick``, ``carry`` and ``wait`` tracks (raises `MotionError`, also for a
+        motion longer than its slot by more than the cell's ``overrun_s``: the simulation's verdict
+        fails an overrun)."""
         assigned = self.assignment.ply(job).option(option.id)
         grips = {g.robot: g for g in assigned.grips}
         robots = tuple(option.robots)
         pick, place, back = self.moves.cycle(robots, grips, np.asarray(self.plies[job].mesh.nodes_2d, float),
                                              self.materials[job])
+        allowed = self.cell.spec.tolerances.overrun_s
+        for what, motion, slot in (("pick", pick, option.pick), ("place", place, option.place), ("return", back, option.ret)):
+            if motion.duration_s > slot * self.unit_s + allowed:   # the simulation's verdict would fail it
+                raise MotionError(f"its {what} takes {motion.duration_s:.1f} s, more than its {slot * self.unit_s:g} s "
+                                  f"slot and the {allowed:g} s the cell allows beyond it")
         box = self._box(job, grips, robots)
         grasp_s, release_s = pick.offset_s("grip"), place.offset_s("press")
 

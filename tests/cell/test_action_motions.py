@@ -7,6 +7,7 @@ import pytest
 from pipeline.artifacts import Grip, MaterialProps, Pose
 from pipeline.cell.model import Cell, load_cell
 from pipeline.cell.motion import (
+    TEAM_SWING_MARGIN_M,
     HELD_ACCELERATION_SCALE,
     RETRACT_KEEP_M,
     STEADY_S,
@@ -20,6 +21,7 @@ from pipeline.cell.motion import (
     solve_path,
     time_parameterise,
 )
+from pipeline.cell import motion
 from pipeline.cell.laydown import first_contact, laydown
 from pipeline.cell.mold import Mold
 from pipeline.cell.poses import tcp_rotation
@@ -301,3 +303,43 @@ def test_a_team_lays_its_ply_down_along_a_trough_from_its_bottom(moves):
     assert first_contact(surface, drops[0], drops[1]) == pytest.approx(0.5)
     straight_drop = next(s for s in straight.segments if s.name == "drop")
     assert drop.trajectory.duration_s > straight_drop.trajectory.duration_s
+
+
+def test_a_team_whose_bars_would_meet_on_the_swing_travels_its_rails_first(moves, monkeypatch):
+    # bars across the rails (TCP x along the cell's y), 2.1 m apart along them, the arms reaching back
+    # along the rails (as the assignment's IK left them on a generated part): both robots start
+    # parked side by side at the table and head for grips either side of it, so on a straight joint
+    # swing the one bound for the far grip passes the other with its bar across
+    across = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    seeds = {"rob1": [3.2508, -1.8922, -1.0335, 1.7734, 0.0, 0.8309, 2.8202],
+             "rob2": [1.1478, 1.8922, -1.0335, 1.7734, 0.0, 0.8309, -2.8202]}
+    grips = {}
+    for robot, x_mm in (("rob1", 2650.0), ("rob2", 550.0)):
+        grips[robot] = Grip(robot=robot, gripper="SV-2400", grip_point_2d=[0.0, 0.0], grip_axis_2d=[0.0, 1.0],
+                            drop_point_3d=[0.0, 0.0, 0.0], pick_tcp=Pose(position=[x_mm, 0.0, 851.0], rotation=across.tolist()),
+                            drop_tcp=Pose(position=[x_mm + 3600.0, 0.0, 1001.0], rotation=across.tolist()))
+    robots = ["rob1", "rob2"]
+    X_CT = {r: grip_pose(grips[r], "pick") for r in robots}
+    above = moves._backed_off(X_CT)
+    q_above = {r: moves._ik(r, moves._retracted(r, above[r]), np.array(seeds[r])) for r in robots}
+    least = moves.cell.spec.clearance_mm / 1000.0 + TEAM_SWING_MARGIN_M
+
+    def bars_apart(segment):
+        path = segment.trajectory.sample(np.linspace(0.0, segment.trajectory.duration_s, 80))
+        return moves._bars_apart_m(robots, {r: path[:, segment.columns[r]] for r in robots}), path
+
+    with monkeypatch.context() as m:   # the straight swing: the bars meet
+        m.setattr(motion, "TEAM_TRAVEL_SHARES", (0.0,))
+        straight = moves._swings("to pick", robots, moves.home, q_above)
+    assert bars_apart(straight)[0] < least
+    # the swing taken travels first and keeps the bars apart, and takes longer; it ends where the straight one does
+    taken = moves._swings("to pick", robots, moves.home, q_above)
+    apart, path = bars_apart(taken)
+    assert apart >= least
+    assert taken.trajectory.duration_s > straight.trajectory.duration_s
+    for r in robots:
+        assert np.allclose(path[-1, taken.columns[r]], q_above[r], atol=1e-6)
+        assert np.allclose(path[0, taken.columns[r]], moves.home[r], atol=1e-6)
+    # one robot alone swings straight: the plan times it around the other robot
+    alone = moves._swings("to pick", ["rob1"], moves.home, q_above)
+    assert alone.trajectory.duration_s < taken.trajectory.duration_s

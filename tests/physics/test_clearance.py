@@ -110,3 +110,16 @@ def test_a_robot_that_drives_into_the_mold_is_unsafe(same_spot):
     for (ply, _), why in report.unsafe.items():
         robot = "rob1" if ply == "S1" else "rob2"
         assert why.startswith(f"{robot}'s link_") and "enters the mold" in why and "into its carry" in why, why
+
+
+def test_a_motion_longer_than_its_slot_is_unsafe():
+    """The strips with a pick slot of 3 s, shorter than any pick: the simulation would overrun it
+    (its verdict fails a motion more than the cell's ``overrun_s`` over its slot), so the plan may not use it."""
+    cell, plies, assignment, mold = _two_strips_on_one_line()
+    instance = Instance(("rob1", "rob2"), (Job("S1", (JobOption("S1-a", ("rob1",), 0.3, 2, 1),)),
+                                           Job("S2", (JobOption("S2-a", ("rob2",), 1, 2, 1),))))
+    report = measure_conflicts(instance, assignment, plies, cell, mold, unit_s=cell.spec.step_seconds,
+                               period_s=cell.spec.step_seconds, clearance_mm=cell.spec.clearance_mm)
+    assert set(report.unsafe) == {("S1", "S1-a")}
+    why = report.unsafe[("S1", "S1-a")]
+    assert "its pick takes" in why and "more than its 3 s slot" in why, why
