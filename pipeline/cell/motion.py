@@ -55,10 +55,13 @@ TEAM_SWING_MARGIN_M, BAR_SAMPLE_M = 0.3, 0.1
 and the bars' widths) on the straight swing."""
 BAR_CHECK_SAMPLES = 60
 """Points along a team's swing at which `ActionMotions._bars_apart_m` measures its bars."""
-TEAM_TRAVEL_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
+TEAM_TRAVEL_SHARES = (0.25, 0.5, 0.75, 1.0)
 """The shares of its rail travel a team's carriages make before the arms swing, tried in turn
-(`ActionMotions._swings`): the least that keeps the bars apart (travelling costs time: the arm
-no longer swings while the carriage travels)."""
+(`ActionMotions._team_swings`): the least that keeps the bars apart (travelling costs time: the
+arm no longer swings while the carriage travels)."""
+TEAM_WAIT_SHARES = (0.25, 0.5, 0.75, 1.0)
+"""The shares of its swing one robot of a team makes while the other waits, tried in turn where no
+rail travel keeps their bars apart (`ActionMotions._team_swings`)."""
 MOLD_MESH_EDGE_MM = 60.0
 """Edge length of the mold's solid mesh: the simulation's mold body, whose top the carry clears."""
 HELD_ACCELERATION_SCALE = 0.35
@@ -407,7 +410,8 @@ class ActionMotions:
     in), so the long gripper bars turn only away from where the other robots work; a team whose bars
     would meet on that joint move (two robots parked side by side, bound for grips far apart along
     the rails) first travels its rails with the arms parked, as far as keeps them apart
-    (`TEAM_TRAVEL_SHARES`). A team's robots
+    (`TEAM_TRAVEL_SHARES`), or else one robot waits while the other swings on ahead
+    (`TEAM_WAIT_SHARES`). A team's robots
     share one toppra parameterisation of their stacked joint paths (same path parameter at the same
     waypoints), so they move in step at the slower one's pace.
 
@@ -510,10 +514,25 @@ class ActionMotions:
         leg a straight joint line, densely sampled so that the timing's spline keeps to it (through
         the three waypoints alone it would overshoot the turn) without stopping at the corner. A
         team whose gripper bars would come within `TEAM_SWING_MARGIN_M` beyond the cell's clearance
-        of each other (`_bars_apart_m`) on those lines travels its rails first, the least share of the
-        way of `TEAM_TRAVEL_SHARES` that keeps them apart (``travel`` of `_swing`): two robots parked side by side at the table that head for grips far apart
-        along the rails pass each other, and an arm swinging in while its carriage travels sweeps
-        its bar past the other's."""
+        of each other (`_bars_apart_m`) on those lines takes the first of `_team_swings` that keeps
+        them apart, or else the straight one (which the plan's conflict measurement then refuses)."""
+        candidates = self._team_swings(robots, q_from, q_to)
+        paths = next(candidates)
+        if len(robots) > 1:
+            least = self.cell.spec.clearance_mm / 1000.0 + TEAM_SWING_MARGIN_M
+            if self._bars_apart_m(robots, paths) < least:
+                paths = next((c for c in candidates if self._bars_apart_m(robots, c) >= least), paths)
+        return self._timed(name, robots, paths)
+
+    def _team_swings(self, robots, q_from: dict[str, np.ndarray], q_to: dict[str, np.ndarray]):
+        """The robots' joint paths of a swing, the straight one (`_swing`) first, then for a team the
+        ways round a meeting of its bars, the quicker first: the carriages travelling a share of
+        the way first (`TEAM_TRAVEL_SHARES`: two robots parked side by side at the table that head
+        for grips far apart along the rails pass each other, and an arm swinging in while its
+        carriage travels sweeps its bar past the other's), then one robot waiting at its start
+        while the other swings that share of the way (`TEAM_WAIT_SHARES`: one robot's grip ahead of
+        its carriage, the other's behind it, whose arm turns back along its rail through the
+        table's middle, past the first)."""
         def dense(legs: np.ndarray) -> np.ndarray:
             out = [legs[0][None]]
             for p, q in zip(legs[:-1], legs[1:]):
@@ -521,12 +540,19 @@ class ActionMotions:
                     out.append(p[None] + np.linspace(0.0, 1.0, SWING_SAMPLES)[1:, None] * (q - p)[None])
             return np.concatenate(out)
 
-        least = self.cell.spec.clearance_mm / 1000.0 + TEAM_SWING_MARGIN_M
-        for travel in TEAM_TRAVEL_SHARES if len(robots) > 1 else (0.0,):
-            paths = {r: dense(self._swing(r, q_from[r], q_to[r], travel)) for r in robots}
-            if travel == TEAM_TRAVEL_SHARES[-1] or self._bars_apart_m(robots, paths) >= least:
-                break
-        return self._timed(name, robots, paths)
+        straight = {r: dense(self._swing(r, q_from[r], q_to[r])) for r in robots}
+        yield straight
+        if len(robots) < 2:
+            return
+        for travel in TEAM_TRAVEL_SHARES:
+            yield {r: dense(self._swing(r, q_from[r], q_to[r], travel)) for r in robots}
+        count = max(len(path) for path in straight.values())
+        even = {r: path if len(path) == count else _resample(path, count) for r, path in straight.items()}
+        for share in TEAM_WAIT_SHARES:
+            hold = max(1, int(round(share * (count - 1))))
+            for waiting in robots:
+                yield {r: np.vstack([np.repeat(even[r][:1], hold, axis=0), even[r]]) if r == waiting
+                       else np.vstack([even[r], np.repeat(even[r][-1:], hold, axis=0)]) for r in robots}
 
     def _bars_apart_m(self, robots, paths: dict[str, np.ndarray]) -> float:
         """The least distance (m) between the robots' gripper bars (each its longest mounted

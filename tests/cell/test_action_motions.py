@@ -8,6 +8,7 @@ from pipeline.artifacts import Grip, MaterialProps, Pose
 from pipeline.cell.model import Cell, load_cell
 from pipeline.cell.motion import (
     TEAM_SWING_MARGIN_M,
+    TEAM_TRAVEL_SHARES,
     HELD_ACCELERATION_SCALE,
     RETRACT_KEEP_M,
     STEADY_S,
@@ -21,7 +22,6 @@ from pipeline.cell.motion import (
     solve_path,
     time_parameterise,
 )
-from pipeline.cell import motion
 from pipeline.cell.laydown import first_contact, laydown
 from pipeline.cell.mold import Mold
 from pipeline.cell.poses import tcp_rotation
@@ -305,41 +305,53 @@ def test_a_team_lays_its_ply_down_along_a_trough_from_its_bottom(moves):
     assert drop.trajectory.duration_s > straight_drop.trajectory.duration_s
 
 
-def test_a_team_whose_bars_would_meet_on_the_swing_travels_its_rails_first(moves, monkeypatch):
-    # bars across the rails (TCP x along the cell's y), 2.1 m apart along them, the arms reaching back
-    # along the rails (as the assignment's IK left them on a generated part): both robots start
-    # parked side by side at the table and head for grips either side of it, so on a straight joint
-    # swing the one bound for the far grip passes the other with its bar across
+# two teams' grips with their bars across the rails (TCP x along the cell's y), as the assignment's IK
+# left them on generated parts (x of each grip mm, its pick joints as the IK seed): both robots
+# start parked side by side at the table and head for grips either side of it
+SWINGS_THAT_MEET = {
+    # both arms reach back along the rails, the grips 2.1 m apart: on a straight joint swing the robot
+    # bound for the far grip passes the other with its bar across; travelling the rails first mends it
+    "travel": {"rob1": (2650.0, [3.2508, -1.8922, -1.0335, 1.7734, 0.0, 0.8309, 2.8202]),
+               "rob2": (550.0, [1.1478, 1.8922, -1.0335, 1.7734, 0.0, 0.8309, -2.8202])},
+    # one grip behind its carriage, the other ahead of its own (s8047's Ply.7): the first arm turns
+    # back along its rail through the table's middle, past the second; no rail travel mends it, the
+    # second robot waits while the first swings on ahead
+    "wait": {"rob1": (670.5, [1.2698, -1.8922, -1.0336, 1.7733, 0.0, 0.8311, 2.8202]),
+             "rob2": (2529.5, [1.9302, 1.2494, -1.0336, 1.7733, 0.0, 0.8311, -0.3214])},
+}
+
+
+@pytest.mark.parametrize("case", sorted(SWINGS_THAT_MEET))
+def test_a_team_whose_bars_would_meet_on_the_swing_goes_round_it(moves, case):
     across = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-    seeds = {"rob1": [3.2508, -1.8922, -1.0335, 1.7734, 0.0, 0.8309, 2.8202],
-             "rob2": [1.1478, 1.8922, -1.0335, 1.7734, 0.0, 0.8309, -2.8202]}
-    grips = {}
-    for robot, x_mm in (("rob1", 2650.0), ("rob2", 550.0)):
-        grips[robot] = Grip(robot=robot, gripper="SV-2400", grip_point_2d=[0.0, 0.0], grip_axis_2d=[0.0, 1.0],
-                            drop_point_3d=[0.0, 0.0, 0.0], pick_tcp=Pose(position=[x_mm, 0.0, 851.0], rotation=across.tolist()),
-                            drop_tcp=Pose(position=[x_mm + 3600.0, 0.0, 1001.0], rotation=across.tolist()))
+    grips = {robot: Grip(robot=robot, gripper="SV-2400", grip_point_2d=[0.0, 0.0], grip_axis_2d=[0.0, 1.0],
+                         drop_point_3d=[0.0, 0.0, 0.0], pick_tcp=Pose(position=[x_mm, 0.0, 851.0], rotation=across.tolist()),
+                         drop_tcp=Pose(position=[x_mm + 3600.0, 0.0, 1001.0], rotation=across.tolist()))
+             for robot, (x_mm, _) in SWINGS_THAT_MEET[case].items()}
     robots = ["rob1", "rob2"]
-    X_CT = {r: grip_pose(grips[r], "pick") for r in robots}
-    above = moves._backed_off(X_CT)
-    q_above = {r: moves._ik(r, moves._retracted(r, above[r]), np.array(seeds[r])) for r in robots}
+    above = moves._backed_off({r: grip_pose(grips[r], "pick") for r in robots})
+    q_above = {r: moves._ik(r, moves._retracted(r, above[r]), np.array(SWINGS_THAT_MEET[case][r][1])) for r in robots}
     least = moves.cell.spec.clearance_mm / 1000.0 + TEAM_SWING_MARGIN_M
 
-    def bars_apart(segment):
+    def sampled(segment):
         path = segment.trajectory.sample(np.linspace(0.0, segment.trajectory.duration_s, 80))
-        return moves._bars_apart_m(robots, {r: path[:, segment.columns[r]] for r in robots}), path
+        return {r: path[:, segment.columns[r]] for r in robots}
 
-    with monkeypatch.context() as m:   # the straight swing: the bars meet
-        m.setattr(motion, "TEAM_TRAVEL_SHARES", (0.0,))
-        straight = moves._swings("to pick", robots, moves.home, q_above)
-    assert bars_apart(straight)[0] < least
-    # the swing taken travels first and keeps the bars apart, and takes longer; it ends where the straight one does
+    straight = moves._timed("to pick", robots, next(moves._team_swings(robots, moves.home, q_above)))
+    assert moves._bars_apart_m(robots, sampled(straight)) < least      # the straight swing: the bars meet
     taken = moves._swings("to pick", robots, moves.home, q_above)
-    apart, path = bars_apart(taken)
-    assert apart >= least
+    paths = sampled(taken)
+    assert moves._bars_apart_m(robots, paths) >= least                 # the swing taken keeps them apart
     assert taken.trajectory.duration_s > straight.trajectory.duration_s
-    for r in robots:
-        assert np.allclose(path[-1, taken.columns[r]], q_above[r], atol=1e-6)
-        assert np.allclose(path[0, taken.columns[r]], moves.home[r], atol=1e-6)
+    for r in robots:                                                    # from the parked pose to the same end
+        assert np.allclose(paths[r][0], moves.home[r], atol=1e-6)
+        assert np.allclose(paths[r][-1], q_above[r], atol=1e-6)
+    # how: travelling the rails first, or else one robot waiting while the other swings on
+    candidates = list(moves._team_swings(robots, moves.home, q_above))[1:]
+    apart = [moves._bars_apart_m(robots, c) >= least for c in candidates]
+    travels = len(TEAM_TRAVEL_SHARES)
+    assert any(apart[:travels]) == (case == "travel")
+    assert any(apart[travels:])
     # one robot alone swings straight: the plan times it around the other robot
     alone = moves._swings("to pick", ["rob1"], moves.home, q_above)
     assert alone.trajectory.duration_s < taken.trajectory.duration_s
