@@ -509,11 +509,21 @@ class UnsafeOption(Strict):
     reason: str
 
 
+class StretchedOption(Strict):
+    """An option whose motions need more of a plan in steps than its kinds' steps (`slots`: the
+    whole steps by action kind, those that differ only; `pipeline.physics.clearance.ConflictTimer.fitted`)."""
+
+    ply: str
+    option: str
+    slots: dict[Literal["pick", "place", "return"], float]
+
+
 class ConflictsArtifact(Artifact):
     """``conflicts.json``: which motions of different robots come within the clearance
     (`pipeline.physics.clearance`), cached for the plan stage (recomputed when an input or a
     parameter changes); ``found_in_simulation`` and ``waits_found_in_simulation``: conflicts the
-    simulation found and `layup run` added (`pipeline.stages.learn`)."""
+    simulation found and `layup run` added (`pipeline.stages.learn`); ``stretched``: the options
+    whose motions need longer slots than their kinds' steps, and which the plan gives them."""
 
     schema_: Literal["layup.conflicts/1"] = Field("layup.conflicts/1", alias="schema")
     clearance_mm: float
@@ -523,6 +533,7 @@ class ConflictsArtifact(Artifact):
     option_pairs: int
     distance_queries: int
     unsafe: list[UnsafeOption] = Field(default_factory=list)
+    stretched: list[StretchedOption] = Field(default_factory=list)
     clashes: list[ClashRecord] = Field(default_factory=list)
     wait_clashes: list[WaitClashRecord] = Field(default_factory=list)
     wait_pairs: list[WaitPairRecord] = Field(default_factory=list)

@@ -158,15 +158,12 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
     one folds, the one of the shortest unheld flap; where a robot's second bar keeps a layout's flap
     within the size rule's overhang, the layouts not ``overhanging`` it only (the second bar is there
-    for the flap the others leave); the group's other layouts after it, in their order."""
+    for the flap the others leave); then the best of the group's other layouts by the same rule, and
+    so on (the plan takes a later layout where the earlier ones are unsafe)."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 
-    groups: dict[tuple, list[Option]] = {}
-    for option in options:
-        groups.setdefault(tuple(option.robots), []).append(option)
-    out = []
-    for group in groups.values():
+    def best_of(group: list[Option]) -> Option:
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
         # cost, whose folds flip with a small move of a bar)
         choice = [o for o in group if not folding(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
@@ -177,7 +174,18 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
-        out += [best] + [o for o in group if o is not best]
+        return best
+
+    groups: dict[tuple, list[Option]] = {}
+    for option in options:
+        groups.setdefault(tuple(option.robots), []).append(option)
+    out = []
+    for group in groups.values():
+        left = list(group)
+        while left:   # the best, then the best of the rest: the plan falls back in this order
+            best = best_of(left)
+            out.append(best)
+            left.remove(best)
     return out
 
 

@@ -28,8 +28,9 @@ seconds may start anywhere, and every offset of the samples is measured, coarse 
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
@@ -38,7 +39,7 @@ from scipy.spatial.transform import Rotation
 from pipeline.artifacts import AssignmentArtifact, PliesArtifact
 from pipeline.cell.model import Cell
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import ActionMotions, MotionError, grip_pose, hang_m, held_bars, obstacle_top_m
+from pipeline.cell.motion import ActionMotions, Motion, MotionError, grip_pose, hang_m, held_bars, obstacle_top_m
 from pipeline.cell.robot import RobotKinematics
 from pipeline.geometry.pose import apply
 from pipeline.physics.bullet import pybullet
@@ -84,6 +85,9 @@ class ConflictReport:
     seconds: float
     pairs: int
     queries: int
+    stretched: dict[tuple[str, str], dict[str, float]] = field(default_factory=dict)
+    """(job, option) → the slots (plan units, by action kind) its motions need beyond the
+    instance's (`ConflictTimer.fitted`); the conflicts are measured with them."""
 
 
 def _quat(R: np.ndarray) -> list[float]:
@@ -305,20 +309,33 @@ class ConflictTimer:
         X_TB[:3, 3] = 0.5 * (lo + hi)
         return self.world.add_box(X_TB, np.maximum(0.5 * (hi - lo), 0.005))
 
-    def tracks(self, job: str, option: JobOption) -> dict[str, Track]:
-        """The option's ``pick``, ``carry`` and ``wait`` tracks (raises `MotionError`, also for a
-        motion longer than its slot by more than the cell's ``overrun_s``: the simulation's verdict
-        fails an overrun)."""
+    def fitted(self, option: JobOption, pick: Motion, place: Motion, back: Motion) -> JobOption:
+        """``option`` with the slots its motions need: in a plan in steps a motion longer than its
+        slot by more than the cell's ``overrun_s`` (the simulation's verdict fails such an overrun)
+        takes the whole steps it needs (a team that must wait for its other robot on the swing to
+        the table, `ActionMotions._team_swings`); in a plan in seconds every slot is its motion's
+        own, and one that is not raises `MotionError`."""
+        allowed = self.cell.spec.tolerances.overrun_s
+        slots = {}
+        for field_name, what, motion, slot in (("pick", "pick", pick, option.pick), ("place", "place", place, option.place),
+                                               ("ret", "return", back, option.ret)):
+            if motion.duration_s <= slot * self.unit_s + allowed:
+                continue
+            if self.period_s is None:
+                raise MotionError(f"its {what} takes {motion.duration_s:.1f} s, more than its {slot * self.unit_s:g} s "
+                                  f"slot and the {allowed:g} s the cell allows beyond it")
+            slots[field_name] = float(math.ceil(motion.duration_s / self.unit_s - 1e-9))
+        return replace(option, **slots) if slots else option
+
+    def tracks(self, job: str, option: JobOption) -> tuple[JobOption, dict[str, Track]]:
+        """The option with the slots its motions need (`fitted`) and its ``pick``, ``carry`` and
+        ``wait`` tracks over them (raises `MotionError`)."""
         assigned = self.assignment.ply(job).option(option.id)
         grips = {g.robot: g for g in assigned.grips}
         robots = tuple(option.robots)
         pick, place, back = self.moves.cycle(robots, grips, np.asarray(self.plies[job].mesh.nodes_2d, float),
                                              self.materials[job])
-        allowed = self.cell.spec.tolerances.overrun_s
-        for what, motion, slot in (("pick", pick, option.pick), ("place", place, option.place), ("return", back, option.ret)):
-            if motion.duration_s > slot * self.unit_s + allowed:   # the simulation's verdict would fail it
-                raise MotionError(f"its {what} takes {motion.duration_s:.1f} s, more than its {slot * self.unit_s:g} s "
-                                  f"slot and the {allowed:g} s the cell allows beyond it")
+        option = self.fitted(option, pick, place, back)
         box = self._box(job, grips, robots)
         grasp_s, release_s = pick.offset_s("grip"), place.offset_s("press")
 
@@ -335,7 +352,7 @@ class ConflictTimer:
         in_place = t_carry < place_slot
         q_carry = {r: np.where(in_place[:, None], q_place[r], q_back[r]) for r in robots}
         wait_q = {r: pick.q_end[r][None] for r in robots}
-        return {
+        return option, {
             "pick": track(t_pick, q_pick, t_pick >= grasp_s),
             "carry": track(t_carry, q_carry, t_carry < release_s),
             "wait": track(np.zeros(1), wait_q, np.ones(1, bool)),
@@ -549,13 +566,17 @@ class ConflictTimer:
         started = time.perf_counter()
         entries: list[tuple[str, JobOption, dict[str, Track]]] = []
         unsafe: dict[tuple[str, str], str] = {}
+        stretched: dict[tuple[str, str], dict[str, float]] = {}
         for job in self.instance.jobs:
-            for option in job.options:
+            for planned in job.options:
                 try:
-                    tracks = self.tracks(job.name, option)
+                    option, tracks = self.tracks(job.name, planned)
                 except MotionError as error:
-                    unsafe[(job.name, option.id)] = f"its motion cannot be made: {error}"
+                    unsafe[(job.name, planned.id)] = f"its motion cannot be made: {error}"
                     continue
+                if option != planned:
+                    stretched[(job.name, option.id)] = {kind: option.duration(kind) for kind in ("pick", "place", "return")
+                                                        if option.duration(kind) != planned.duration(kind)}
                 fault = self.team_fault(tracks) or self.obstacle_fault(tracks)
                 if fault is not None:
                     unsafe[(job.name, option.id)] = fault
@@ -609,7 +630,7 @@ class ConflictTimer:
             if progress is not None:
                 progress("robot clearance", min(total, (x + 1) * len(entries) - (x + 1) * (x + 2) // 2), total)
         conflicts = Conflicts(self.clearance_m * 1000.0, tuple(clashes), tuple(wait_clashes), tuple(wait_pairs))
-        return ConflictReport(conflicts, unsafe, time.perf_counter() - started, pairs, self.queries)
+        return ConflictReport(conflicts, unsafe, time.perf_counter() - started, pairs, self.queries, stretched)
 
 
 def _to_neighbours(steps: np.ndarray, count: int) -> np.ndarray:

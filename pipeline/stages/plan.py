@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -30,6 +31,7 @@ from pipeline.artifacts import (
     PlanArtifact,
     PliesArtifact,
     Producer,
+    StretchedOption,
     UnsafeOption,
     Unconstrained,
     WaitClashRecord,
@@ -39,7 +41,7 @@ from pipeline.cell.model import Cell
 from pipeline.cell.motion import assigned_mold
 from pipeline.errors import BadInput, Infeasible, LayupError
 from pipeline.planning.conflicts import Clash, Conflicts, WaitClash, WaitPair, held_back
-from pipeline.planning.model import Instance, spare_layouts, spares
+from pipeline.planning.model import Instance, Job, JobOption, spare_layouts, spares
 from pipeline.planning import pddl
 from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
@@ -92,6 +94,7 @@ def run(
     step_seconds = cell.spec.step_seconds if durations == "abstract" else None
     clearance_mm = cell.spec.clearance_mm if clearance is None else float(clearance)
     found = conflicts_of(run_dir, free, assignment, plies, cell, durations, clearance_mm, progress)
+    free = with_slots(free, found)
     instance = constrained(free, found, run_dir / "assignment.json")
     inputs = inputs + [input_ref(run_dir / CONFLICTS, run_dir)]
     progress("plan: unconstrained optimum", 0, 1)
@@ -254,12 +257,29 @@ def conflicts_of(run_dir: Path, instance: Instance, assignment: AssignmentArtifa
         time_unit=instance.time_unit, sample_dt_s=SAMPLE_DT_S, seconds=round(report.seconds, 3),
         option_pairs=report.pairs, distance_queries=report.queries,
         unsafe=[UnsafeOption(ply=job, option=option, reason=why) for (job, option), why in report.unsafe.items()],
+        stretched=[StretchedOption(ply=job, option=option, slots=slots) for (job, option), slots in report.stretched.items()],
         clashes=[ClashRecord(**vars(x)) for x in c.clashes],
         wait_clashes=[WaitClashRecord(**vars(x)) for x in c.wait_clashes],
         wait_pairs=[WaitPairRecord(**vars(x)) for x in c.wait_pairs],
     )
     write_atomic(path, dump_artifact(artifact))
     return artifact
+
+
+def with_slots(instance: Instance, found: ConflictsArtifact) -> Instance:
+    """``instance`` with the longer slots its options' motions need (``found.stretched``: in a plan
+    in steps, a motion that overruns its kind's steps takes the whole steps it needs)."""
+    if not found.stretched:
+        return instance
+    slots = {(s.ply, s.option): s.slots for s in found.stretched}
+    fields = {"pick": "pick", "place": "place", "return": "ret"}
+
+    def fitted(job: Job, option: JobOption) -> JobOption:
+        wanted = slots.get((job.name, option.id), {})
+        return replace(option, **{fields[kind]: value for kind, value in wanted.items()})
+
+    return replace(instance, jobs=tuple(replace(job, options=tuple(fitted(job, o) for o in job.options))
+                                        for job in instance.jobs))
 
 
 def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: Path) -> Instance:

@@ -200,3 +200,19 @@ def test_a_team_s_spare_does_not_hide_a_fold_that_the_team_s_layouts_leave(cell)
     assert flaps(team_mm=long_flap, spare_mm=0.0)                # the plan lays it by a team: it folds
     assert not flaps(team_mm=0.0, spare_mm=long_flap)            # the spare's flap only when the team is unsafe
     assert not flaps(team_mm=0.0, spare_mm=0.0)
+
+
+def test_the_layouts_after_the_best_follow_by_the_same_rule():
+    # the plan takes a later layout where the earlier ones are unsafe: after the best, a layout whose
+    # flap folds goes after one whose flap does not, whatever their order
+    from types import SimpleNamespace
+
+    from pipeline.cell.assign import ranked
+
+    def option(name, flap, mean):
+        return SimpleNamespace(id=name, robots=["rob1", "rob2"], unheld_flap_mm=flap, grips=[],
+                               rehearsal=figures(mean=mean))
+
+    across, along, third = option("across", 10.0, 0.1), option("along", 400.0, 0.5), option("third", 100.0, 0.9)
+    order = ranked([across, along, third], folding=lambda o: o.unheld_flap_mm > 300.0)
+    assert [o.id for o in order] == ["across", "third", "along"]

@@ -112,14 +112,41 @@ def test_a_robot_that_drives_into_the_mold_is_unsafe(same_spot):
         assert why.startswith(f"{robot}'s link_") and "enters the mold" in why and "into its carry" in why, why
 
 
-def test_a_motion_longer_than_its_slot_is_unsafe():
-    """The strips with a pick slot of 3 s, shorter than any pick: the simulation would overrun it
-    (its verdict fails a motion more than the cell's ``overrun_s`` over its slot), so the plan may not use it."""
+def test_a_motion_longer_than_its_slot_gets_the_steps_it_needs():
+    """The strips with a pick slot of 0.3 steps (3 s), shorter than any pick: in a plan in steps the
+    option takes the whole steps its pick needs (the simulation's verdict fails a motion more than
+    the cell's ``overrun_s`` over its slot), and its conflicts are measured over them; in a plan in
+    seconds, whose slots are the motions' own, such an option is unsafe."""
     cell, plies, assignment, mold = _two_strips_on_one_line()
     instance = Instance(("rob1", "rob2"), (Job("S1", (JobOption("S1-a", ("rob1",), 0.3, 2, 1),)),
                                            Job("S2", (JobOption("S2-a", ("rob2",), 1, 2, 1),))))
     report = measure_conflicts(instance, assignment, plies, cell, mold, unit_s=cell.spec.step_seconds,
                                period_s=cell.spec.step_seconds, clearance_mm=cell.spec.clearance_mm)
-    assert set(report.unsafe) == {("S1", "S1-a")}
-    why = report.unsafe[("S1", "S1-a")]
+    assert not report.unsafe
+    assert report.stretched == {("S1", "S1-a"): {"pick": 1.0}}
+    in_seconds = measure_conflicts(instance, assignment, plies, cell, mold, unit_s=10.0, period_s=None,
+                                   clearance_mm=cell.spec.clearance_mm)
+    assert set(in_seconds.unsafe) == {("S1", "S1-a")}
+    why = in_seconds.unsafe[("S1", "S1-a")]
     assert "its pick takes" in why and "more than its 3 s slot" in why, why
+
+
+def test_the_plan_gives_an_option_the_slots_its_motions_need():
+    from pipeline.artifacts import ConflictsArtifact, StretchedOption
+    from pipeline.planning import cpsat
+    from pipeline.planning.validate import validate_schedule
+    from pipeline.stages.plan import with_slots
+
+    instance = Instance(("rob1", "rob2"), (Job("S1", (JobOption("S1-a", ("rob1",), 1, 2, 1),)),
+                                           Job("S2", (JobOption("S2-a", ("rob2",), 1, 2, 1),))))
+    found = ConflictsArtifact(producer={"stage": "plan"}, inputs=[], params={}, clearance_mm=50.0, time_unit="step",
+                              sample_dt_s=0.05, seconds=0.0, option_pairs=0, distance_queries=0,
+                              stretched=[StretchedOption(ply="S1", option="S1-a", slots={"pick": 2.0, "return": 2.0})])
+    fitted = with_slots(instance, found)
+    option = fitted.jobs[0].options[0]
+    assert (option.pick, option.place, option.ret) == (2.0, 2.0, 2.0)
+    assert fitted.jobs[1] == instance.jobs[1]
+    schedule = cpsat.solve(fitted, 10).schedule
+    validate_schedule(fitted, schedule)
+    picks = {s.job: s.duration for s in schedule.steps if s.kind == "pick"}
+    assert picks == {"S1": 2.0, "S2": 1.0}
