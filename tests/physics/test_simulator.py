@@ -204,7 +204,6 @@ def test_simulation_failures_are_infeasible_with_one_line_naming_the_ply(case):
 def test_an_l_held_by_a_team_and_a_second_bar_lands_where_the_plybook_puts_it(tmp_path):
     # an L of 1.6 × 1.6 m with an 0.8 × 0.8 m notch on the concave cylinder (R 2.2 m): two bars leave its
     # leg unheld (a flap of 7 bending lengths, which folds); one robot's second bar holds it
-    import sys
     from factories.cells import l_shape, make_plies
     from factories.sims import PRODUCER
     from pipeline.artifacts import AssignmentArtifact
