@@ -511,7 +511,7 @@ class UnsafeOption(Strict):
 
 class StretchedOption(Strict):
     """An option whose motions need more of a plan in steps than its kinds' steps (`slots`: the
-    whole steps by action kind, those that differ only; `pipeline.physics.clearance.ConflictTimer.fitted`)."""
+    whole steps by action kind, those that differ only; `pipeline.physics.clearance.ConflictTimer.slots_needed`)."""
 
     ply: str
     option: str

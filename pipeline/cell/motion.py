@@ -50,9 +50,9 @@ rail (`ActionMotions._reach`) per radian turned (turning the wrist costs time)."
 SWING_SAMPLES = 6
 """Waypoints per leg of a swing to or from the parked pose (`ActionMotions._swings`)."""
 TEAM_SWING_MARGIN_M, BAR_SAMPLE_M = 0.3, 0.1
-"""A team travels its rails before it swings (`ActionMotions._swings`) where its bars, sampled every
-`BAR_SAMPLE_M` along them, would come closer than the cell's clearance and this margin (the arms
-and the bars' widths) on the straight swing."""
+"""A team goes round a meeting of its bars on the swing (`ActionMotions._swings`) where they, sampled
+every `BAR_SAMPLE_M` along them, would come closer than the cell's clearance and this margin (the
+arms and the bars' widths) on the straight swing."""
 BAR_CHECK_SAMPLES = 60
 """Points along a team's swing at which `ActionMotions._bars_apart_m` measures its bars."""
 TEAM_TRAVEL_SHARES = (0.25, 0.5, 0.75, 1.0)
@@ -579,8 +579,8 @@ class ActionMotions:
         (`_reach`: a long bar swung across sweeps over the table's middle, where the other robots
         work; two robots of a team swing mirrored and would meet there), against the turn
         (`TURN_COST_M_PER_RAD`); with ``travel`` (a share), the carriage travels that share of the
-        way to the other end's axis position as the bar turns, the arm still parked, before the joint move. Neither end
-        parked: a straight move (the middle waypoint repeats an end)."""
+        way to the other end's axis position as the bar turns, the arm still parked, before the
+        joint move. Neither end parked: a straight move (the middle waypoint repeats an end)."""
         home = self.home[robot]
         if np.allclose(q_from, home):
             other, reverse = q_to, False

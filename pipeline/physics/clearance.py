@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -45,7 +45,7 @@ from pipeline.geometry.pose import apply
 from pipeline.physics.bullet import pybullet
 from pipeline.physics.scene import PENETRATION_M, Scene, mold_solid_m, second_bar_shapes
 from pipeline.planning.conflicts import PIECES, Clash, Conflicts, WaitClash, WaitPair
-from pipeline.planning.model import Instance, JobOption, spare_layouts
+from pipeline.planning.model import Instance, JobOption, Kind, spare_layouts
 
 SAMPLE_DT_S = 0.05
 """Seconds between the samples of a motion."""
@@ -85,9 +85,9 @@ class ConflictReport:
     seconds: float
     pairs: int
     queries: int
-    stretched: dict[tuple[str, str], dict[str, float]] = field(default_factory=dict)
+    stretched: dict[tuple[str, str], dict[Kind, float]] = field(default_factory=dict)
     """(job, option) → the slots (plan units, by action kind) its motions need beyond the
-    instance's (`ConflictTimer.fitted`); the conflicts are measured with them."""
+    instance's (`ConflictTimer.slots_needed`); the conflicts are measured with them."""
 
 
 def _quat(R: np.ndarray) -> list[float]:
@@ -309,33 +309,34 @@ class ConflictTimer:
         X_TB[:3, 3] = 0.5 * (lo + hi)
         return self.world.add_box(X_TB, np.maximum(0.5 * (hi - lo), 0.005))
 
-    def fitted(self, option: JobOption, pick: Motion, place: Motion, back: Motion) -> JobOption:
-        """``option`` with the slots its motions need: in a plan in steps a motion longer than its
-        slot by more than the cell's ``overrun_s`` (the simulation's verdict fails such an overrun)
-        takes the whole steps it needs (a team that must wait for its other robot on the swing to
-        the table, `ActionMotions._team_swings`); in a plan in seconds every slot is its motion's
-        own, and one that is not raises `MotionError`."""
+    def slots_needed(self, option: JobOption, motions: dict[Kind, Motion]) -> dict[Kind, float]:
+        """The slots (plan units, by action kind) that ``option``'s ``motions`` need beyond its own:
+        in a plan in steps a motion longer than its slot by more than the cell's ``overrun_s`` (the
+        simulation's verdict fails such an overrun) takes the whole steps it needs (a team that
+        must wait for its other robot on the swing to the table, `ActionMotions._team_swings`);
+        in a plan in seconds every slot is its motion's own, and one that is not raises `MotionError`."""
         allowed = self.cell.spec.tolerances.overrun_s
-        slots = {}
-        for field_name, what, motion, slot in (("pick", "pick", pick, option.pick), ("place", "place", place, option.place),
-                                               ("ret", "return", back, option.ret)):
-            if motion.duration_s <= slot * self.unit_s + allowed:
+        slots: dict[Kind, float] = {}
+        for kind, motion in motions.items():
+            slot_s = option.duration(kind) * self.unit_s
+            if motion.duration_s <= slot_s + allowed:
                 continue
             if self.period_s is None:
-                raise MotionError(f"its {what} takes {motion.duration_s:.1f} s, more than its {slot * self.unit_s:g} s "
+                raise MotionError(f"its {kind} takes {motion.duration_s:.1f} s, more than its {slot_s:g} s "
                                   f"slot and the {allowed:g} s the cell allows beyond it")
-            slots[field_name] = float(math.ceil(motion.duration_s / self.unit_s - 1e-9))
-        return replace(option, **slots) if slots else option
+            slots[kind] = float(math.ceil(motion.duration_s / self.unit_s - 1e-9))
+        return slots
 
-    def tracks(self, job: str, option: JobOption) -> tuple[JobOption, dict[str, Track]]:
-        """The option with the slots its motions need (`fitted`) and its ``pick``, ``carry`` and
-        ``wait`` tracks over them (raises `MotionError`)."""
+    def tracks(self, job: str, option: JobOption) -> tuple[dict[Kind, float], dict[str, Track]]:
+        """The slots the option's motions need beyond its own (`slots_needed`) and its ``pick``,
+        ``carry`` and ``wait`` tracks over its slots with those (raises `MotionError`)."""
         assigned = self.assignment.ply(job).option(option.id)
         grips = {g.robot: g for g in assigned.grips}
         robots = tuple(option.robots)
         pick, place, back = self.moves.cycle(robots, grips, np.asarray(self.plies[job].mesh.nodes_2d, float),
                                              self.materials[job])
-        option = self.fitted(option, pick, place, back)
+        slots = self.slots_needed(option, {"pick": pick, "place": place, "return": back})
+        option = option.with_slots(slots)
         box = self._box(job, grips, robots)
         grasp_s, release_s = pick.offset_s("grip"), place.offset_s("press")
 
@@ -352,7 +353,7 @@ class ConflictTimer:
         in_place = t_carry < place_slot
         q_carry = {r: np.where(in_place[:, None], q_place[r], q_back[r]) for r in robots}
         wait_q = {r: pick.q_end[r][None] for r in robots}
-        return option, {
+        return slots, {
             "pick": track(t_pick, q_pick, t_pick >= grasp_s),
             "carry": track(t_carry, q_carry, t_carry < release_s),
             "wait": track(np.zeros(1), wait_q, np.ones(1, bool)),
@@ -566,17 +567,17 @@ class ConflictTimer:
         started = time.perf_counter()
         entries: list[tuple[str, JobOption, dict[str, Track]]] = []
         unsafe: dict[tuple[str, str], str] = {}
-        stretched: dict[tuple[str, str], dict[str, float]] = {}
+        stretched: dict[tuple[str, str], dict[Kind, float]] = {}
         for job in self.instance.jobs:
-            for planned in job.options:
+            for option in job.options:
                 try:
-                    option, tracks = self.tracks(job.name, planned)
+                    slots, tracks = self.tracks(job.name, option)
                 except MotionError as error:
-                    unsafe[(job.name, planned.id)] = f"its motion cannot be made: {error}"
+                    unsafe[(job.name, option.id)] = f"its motion cannot be made: {error}"
                     continue
-                if option != planned:
-                    stretched[(job.name, option.id)] = {kind: option.duration(kind) for kind in ("pick", "place", "return")
-                                                        if option.duration(kind) != planned.duration(kind)}
+                if slots:
+                    stretched[(job.name, option.id)] = slots
+                    option = option.with_slots(slots)
                 fault = self.team_fault(tracks) or self.obstacle_fault(tracks)
                 if fault is not None:
                     unsafe[(job.name, option.id)] = fault

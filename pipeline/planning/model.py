@@ -43,6 +43,11 @@ class JobOption:
     def duration(self, kind: Kind) -> float:
         return {"pick": self.pick, "place": self.place, "return": self.ret}[kind]
 
+    def with_slots(self, slots: dict[Kind, float]) -> "JobOption":
+        """This option with the durations of ``slots`` (by action kind) instead of its own."""
+        fields = {"pick": "pick", "place": "place", "return": "ret"}
+        return replace(self, **{fields[kind]: value for kind, value in slots.items()}) if slots else self
+
     @property
     def total(self) -> float:
         """Busy time of each of its robots: pick + place + return."""

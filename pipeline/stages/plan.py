@@ -41,7 +41,7 @@ from pipeline.cell.model import Cell
 from pipeline.cell.motion import assigned_mold
 from pipeline.errors import BadInput, Infeasible, LayupError
 from pipeline.planning.conflicts import Clash, Conflicts, WaitClash, WaitPair, held_back
-from pipeline.planning.model import Instance, Job, JobOption, spare_layouts, spares
+from pipeline.planning.model import Instance, spare_layouts, spares
 from pipeline.planning import pddl
 from pipeline.planning.build import build_instance, plan_actions
 from pipeline.planning.engines import engine_for
@@ -269,17 +269,12 @@ def conflicts_of(run_dir: Path, instance: Instance, assignment: AssignmentArtifa
 def with_slots(instance: Instance, found: ConflictsArtifact) -> Instance:
     """``instance`` with the longer slots its options' motions need (``found.stretched``: in a plan
     in steps, a motion that overruns its kind's steps takes the whole steps it needs)."""
-    if not found.stretched:
-        return instance
     slots = {(s.ply, s.option): s.slots for s in found.stretched}
-    fields = {"pick": "pick", "place": "place", "return": "ret"}
-
-    def fitted(job: Job, option: JobOption) -> JobOption:
-        wanted = slots.get((job.name, option.id), {})
-        return replace(option, **{fields[kind]: value for kind, value in wanted.items()})
-
-    return replace(instance, jobs=tuple(replace(job, options=tuple(fitted(job, o) for o in job.options))
-                                        for job in instance.jobs))
+    if not slots:
+        return instance
+    return replace(instance, jobs=tuple(
+        replace(job, options=tuple(o.with_slots(slots.get((job.name, o.id), {})) for o in job.options))
+        for job in instance.jobs))
 
 
 def constrained(instance: Instance, found: ConflictsArtifact, assignment_file: Path) -> Instance:
