@@ -356,7 +356,8 @@ class Option(Strict):
         False,
         description="a layout offered only for when every other option of the ply is unsafe: the plan leaves it "
         "out while one of them keeps the clearance (one bar with assign.spare_overhang_bending_lengths for a ply "
-        "that only a team takes within assign.overhang_bending_lengths)",
+        "that only a team takes within assign.overhang_bending_lengths; one robot's two bars; a team's layout that "
+        "its rehearsal lays off its place beyond the mean tolerance where a spare does not, after that spare)",
     )
 
     @model_validator(mode="after")

@@ -260,6 +260,26 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     return rank(kept), dropped
 
 
+def expected_out_of_tolerance(option: Option, cell: Cell) -> bool:
+    """Whether ``option``'s rehearsal lays its ply further off than the cell's mean placement
+    tolerance (a fold, mostly; the worst node alone decides nothing: the coarse mesh flicks a corner
+    up). An option without a rehearsal (one robot's two bars, a rigid tool that leaves no flap over
+    the size rule's overhang) is not."""
+    return option.rehearsal is not None and option.rehearsal.placement_mean_mm > cell.spec.tolerances.placement_mean_mm
+
+
+def behind_spares(options: list[Option], spares: list[Option], cell: Cell) -> list[Option]:
+    """A team's ``options`` and then its ``spares``; but where a spare lays the ply within the mean
+    tolerance in its rehearsal (`expected_out_of_tolerance`) and a team layout does not, that layout
+    becomes a spare itself, after the others: the plan takes it only when they are unsafe too."""
+    if not any(not expected_out_of_tolerance(o, cell) for o in spares):
+        return options + spares
+    demoted = [o for o in options if expected_out_of_tolerance(o, cell)]
+    for option in demoted:
+        option.spare = True
+    return [o for o in options if o not in demoted] + spares + demoted
+
+
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
     return PlyAssignment(name=ply.name, options=[], infeasible_reason=reason, dropped=list(dropped), table=table)
 
@@ -339,7 +359,7 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
             two_bars, _ = second_bar_spares(form, near + far, material, mass_kg, cell)
             two_bar_options, two_bar_dropped = offered(two_bars)
             spares += two_bars
-            options += two_bar_options + spare_options   # both rims held before one bar with 3c beside it
+            options = behind_spares(options, two_bar_options + spare_options, cell)  # both rims held before one bar with 3c
             dropped = _unique(dropped + spare_dropped + two_bar_dropped)
     if not singles and not teams and not spares:
         parts = [f"alone: {'; '.join(_unique(single_faults))}"]

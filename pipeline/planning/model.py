@@ -206,10 +206,13 @@ def spare_layouts(instance: Instance, unsafe) -> set[tuple[str, str]]:
     for job in instance.jobs:
         safe = [o for o in job.options if (job.name, o.id) not in unsafe]
         keep_spares = all(o.spare for o in safe)
-        seen = set()
+        seen: list[tuple[str, ...]] = []
         for option in safe:
-            if option.robots in seen or (option.spare and not keep_spares):
+            # a later spare that needs every robot of an earlier safe one (a team's layout that the
+            # rehearsal expects to fold, after one robot's spare) is there for when that one is unsafe
+            later = option.spare and any(set(s) <= set(option.robots) for s in seen)
+            if option.robots in seen or (option.spare and not keep_spares) or later:
                 spare.add((job.name, option.id))
             else:
-                seen.add(option.robots)
+                seen.append(option.robots)
     return spare

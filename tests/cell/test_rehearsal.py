@@ -216,3 +216,26 @@ def test_the_layouts_after_the_best_follow_by_the_same_rule():
     across, along, third = option("across", 10.0, 0.1), option("along", 400.0, 0.5), option("third", 100.0, 0.9)
     order = ranked([across, along, third], folding=lambda o: o.unheld_flap_mm > 300.0)
     assert [o.id for o in order] == ["across", "third", "along"]
+
+
+def test_a_team_layout_expected_off_its_place_goes_behind_a_spare_that_is_not(cell):
+    # a narrow ply: its rims along the axis lay it well, its rims across it fold in the rehearsal,
+    # one robot's two bars (no rehearsal: a rigid tool) are its spare; the layout across follows the spare
+    from types import SimpleNamespace
+
+    from pipeline.cell.assign import behind_spares
+
+    def option(name, mean=None, spare=False):
+        return SimpleNamespace(id=name, spare=spare, rehearsal=None if mean is None else figures(mean=mean))
+
+    along, across = option("rob1+rob2", mean=0.1), option("rob1+rob2:across", mean=33.0)
+    two_bars = option("rob2:spare+second", spare=True)
+    order = behind_spares([along, across], [two_bars], cell)
+    assert [o.id for o in order] == ["rob1+rob2", "rob2:spare+second", "rob1+rob2:across"]
+    assert across.spare and not along.spare
+    # a spare no better than the team's layouts changes nothing
+    across.spare = False
+    folding_spare = option("rob1:spare", mean=40.0, spare=True)
+    assert [o.id for o in behind_spares([along, across], [folding_spare], cell)] == \
+        ["rob1+rob2", "rob1+rob2:across", "rob1:spare"]
+    assert not across.spare

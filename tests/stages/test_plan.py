@@ -258,3 +258,18 @@ def test_one_robot_s_spare_is_planned_only_when_every_team_layout_is_unsafe():
                         ("B", "rob1:spare"), ("B", "rob2:spare")}
     planned = instance.with_conflicts(None, set(unsafe) | left_out)
     assert [[o.id for o in j.options] for j in planned.jobs] == [["rob1+rob2"], ["rob1+rob2:across"], ["rob2:spare"]]
+
+
+def test_a_team_layout_behind_a_spare_is_planned_only_when_that_spare_is_unsafe_too():
+    from pipeline.planning.model import Instance, Job, JobOption
+
+    def job(name):   # rims along the axis, one robot's two bars, then the layout across that folds (a spare)
+        return Job(name, (JobOption("rob1+rob2", ("rob1", "rob2"), 1, 2, 1),
+                          JobOption("rob2:spare+second", ("rob2",), 1, 2, 1, spare=True),
+                          JobOption("rob1+rob2:across", ("rob1", "rob2"), 1, 2, 1, spare=True)), ())
+
+    instance = Instance(("rob1", "rob2"), (job("A"), job("B")))
+    unsafe = {("A", "rob1+rob2"): "its robots meet", ("B", "rob1+rob2"): "its robots meet",
+              ("B", "rob2:spare+second"): "rob2 hits the mold"}
+    planned = instance.with_conflicts(None, set(unsafe) | plan.spare_layouts(instance, unsafe))
+    assert [[o.id for o in j.options] for j in planned.jobs] == [["rob2:spare+second"], ["rob1+rob2:across"]]
