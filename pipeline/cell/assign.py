@@ -185,7 +185,7 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
         while left:   # the best, then the best of the rest: the plan falls back in this order
             best = best_of(left)
             out.append(best)
-            left.remove(best)
+            left = [o for o in left if o is not best]
     return out
 
 
@@ -274,10 +274,12 @@ def behind_spares(options: list[Option], spares: list[Option], cell: Cell) -> li
     becomes a spare itself, after the others: the plan takes it only when they are unsafe too."""
     if not any(not expected_out_of_tolerance(o, cell) for o in spares):
         return options + spares
-    demoted = [o for o in options if expected_out_of_tolerance(o, cell)]
+    kept, demoted = [], []
+    for option in options:
+        (demoted if expected_out_of_tolerance(option, cell) else kept).append(option)
     for option in demoted:
         option.spare = True
-    return [o for o in options if o not in demoted] + spares + demoted
+    return kept + spares + demoted
 
 
 def _infeasible(ply: Ply, reason: str, table: Optional[TablePlacement] = None, dropped=()) -> PlyAssignment:
