@@ -69,6 +69,11 @@ HELD_ACCELERATION_SCALE = 0.35
 starts and stops at full acceleration swings the hanging ply's free flaps out and whips them down
 over the mold, where they fold as the ply is laid (the lift and the rise, straight up over the
 table, keep the full limits)."""
+TEAM_POSE_STEP_M = 0.05
+"""A team's straight legs get a waypoint this often (one robot's every 0.1 m, `pose_count`): between
+waypoints the timed joint spline strays from the straight line, each robot its own way, and a ply
+between two bars carried a few mm slack is pulled taut by the difference (measured on a flat part's
+carry of 3.6 m: the TCPs' relative position varied by 3.9 mm at 0.1 m, 0.3 mm at 0.05 m)."""
 STEADY_S = 1.0
 """The dwell at the drop approach pose before the descent, in which the hanging ply stops swinging."""
 
@@ -376,6 +381,79 @@ def at_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[
     return {ra: translated(X_CT_a, u, shift), rb: translated(X_CT_b, -u, shift)}
 
 
+def roll_widening_m(X_CT: dict[str, np.ndarray], widths_m: dict[str, float]) -> float:
+    """How much farther apart (m), across the bars, a team's inner bar edges are at the TCP poses
+    ``X_CT`` (4×4; each bar along its TCP's x, ``widths_m`` wide along its y) than level bars' at
+    the same TCPs. A bar rolled about its own axis to lie on a curved form draws its inner edge
+    towards its TCP by half its width × (1 − cos roll): at 20° a 120 mm bar's 3.6 mm, more than
+    the few mm of slack a team carries its ply with (`carry_spacing_mm`); carried at the TCPs'
+    spacing, a ply on a convex tool of R 1.3 m reached 0.8 % strain, 0.13 % at the inner edges'.
+    0 for one robot."""
+    if len(X_CT) != 2:
+        return 0.0
+    (ra, A), (rb, B) = X_CT.items()
+    axis = A[:3, 0] + B[:3, 0]
+    axis /= np.linalg.norm(axis)
+
+    def across(v):
+        return v - (v @ axis) * axis
+
+    d = across(B[:3, 3] - A[:3, 3])
+    apart = float(np.linalg.norm(d))
+    if apart < 1e-9:
+        return 0.0
+    n = d / apart
+    edges = []
+    for X, r, towards in ((A, ra, n), (B, rb, -n)):
+        y = X[:3, 1]
+        edges.append(X[:3, 3] + 0.5 * widths_m[r] * np.sign(y @ towards) * y)
+    level = apart - 0.5 * (widths_m[ra] + widths_m[rb])
+    return float(np.linalg.norm(across(edges[1] - edges[0]))) - level
+
+
+def at_carry_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float],
+                     widths_m: dict[str, float]) -> dict[str, np.ndarray]:
+    """`at_spacing`, the spacing measured as between level bars: a team's TCPs ``X_CT`` moved
+    closer by what rolling their bars (``widths_m`` wide) draws their inner edges apart
+    (`roll_widening_m`), so the fabric between them keeps its slack. The same for level bars."""
+    at = at_spacing(X_CT, spacing_m)
+    if spacing_m is None or len(X_CT) != 2:
+        return at
+    A, B = at.values()
+    d = B[:3, 3] - A[:3, 3]
+    across = float(np.linalg.norm(np.cross(d, A[:3, 0])) / np.linalg.norm(d))  # the share of d across the bars
+    return at_spacing(X_CT, spacing_m - roll_widening_m(at, widths_m) / max(across, 0.1))
+
+
+def bars_as_carried(X_CT: dict[str, np.ndarray], X_CT_from: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A team's TCP poses ``X_CT`` (4×4) each turned the least way that puts its bar (along its TCP's
+    x) at the angle to the other's that the bars make at ``X_CT_from`` (as they picked the flat
+    ply), both in one plane: the ply between them is carried as it lay, each bar keeping its roll
+    about its own axis. Bars yawed off a curved form's axis get drop poses pitched apart along them
+    (each follows the form's slope at its grip); carried rigidly into those, a 2.4 m bar's ends
+    part from the other bar's by tens of mm and tear the ply between them (3.5 % strain on a convex
+    tool of R 1.3 m, drop poses 6° apart), so the team carries them as picked and the drop turns each
+    onto its own pose as its bar bends onto the form. Unchanged for one robot."""
+    if len(X_CT) != 2:
+        return dict(X_CT)
+    (ra, A), (rb, B) = X_CT.items()
+    x_from = [X_CT_from[r][:3, 0] for r in (ra, rb)]
+    angle = float(np.arccos(np.clip(abs(x_from[0] @ x_from[1]), -1.0, 1.0)))
+    mean = A[:3, 0] + B[:3, 0]
+    mean /= np.linalg.norm(mean)
+    normal = A[:3, 2] + B[:3, 2]
+    normal -= (normal @ mean) * mean
+    normal /= np.linalg.norm(normal)
+    side = 1.0 if np.cross(mean, A[:3, 0]) @ normal >= 0 else -1.0
+    turned = {}
+    for r, X, sign in ((ra, A, side), (rb, B, -side)):
+        target = Rotation.from_rotvec(sign * 0.5 * angle * normal).apply(mean)
+        turn, _ = Rotation.align_vectors([target], [X[:3, 0]])
+        turned[r] = X.copy()
+        turned[r][:3, :3] = turn.as_matrix() @ X[:3, :3]
+    return turned
+
+
 def _resample(path: np.ndarray, count: int) -> np.ndarray:
     """(k, n) waypoints → (count, n), linear in the waypoint index (to pair a team's paths)."""
     s_old = np.linspace(0.0, 1.0, len(path))
@@ -400,7 +478,9 @@ class ActionMotions:
     where its ply first touches, then each gripper outward along the surface to its drop pose, so
     the free fabric follows the arc still to be laid rather than spanning its chord. A team given a
     ``carry_spacing_m`` (`carry_spacing_mm` of its ply) closes to it on the lift (each TCP half the
-    difference towards the other), carries at it down to above the drop, and goes to the lay-down's
+    difference towards the other), carries at it down to above the drop (measured between the
+    bars' inner edges, which a bar rolled onto a curved form draws in; its bars at the angle they
+    picked at until the drop turns each onto its own pose), and goes to the lay-down's
     spacing only on the drop: a ply carried at its flat grip spacing is taut and
     loads the grippers; at the mold's chord spacing it hangs deep. The carry
     height keeps the lowest point the ply can hang to (its farthest material from a gripper bar,
@@ -464,12 +544,14 @@ class ActionMotions:
     def _cartesian(self, poses: dict[str, list[np.ndarray]], q0: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Joint paths along each robot's straight Cartesian legs through ``poses`` (same count per
         robot). The robots of a team get the same number of waypoints on each leg, so at every
-        waypoint each is the same fraction along its leg and the ply between them keeps its shape."""
+        waypoint each is the same fraction along its leg and the ply between them keeps its shape, and
+        waypoints every `TEAM_POSE_STEP_M`, so that it keeps it between them too."""
         robots = list(poses)
         legs = len(poses[robots[0]]) - 1
+        step_m = TEAM_POSE_STEP_M if len(robots) > 1 else 0.1
         dense = {r: [poses[r][0]] for r in robots}
         for k in range(legs):
-            count = max(pose_count(poses[r][k], poses[r][k + 1]) for r in robots)
+            count = max(pose_count(poses[r][k], poses[r][k + 1], step_m) for r in robots)
             for r in robots:
                 dense[r] += interpolate_poses(poses[r][k], poses[r][k + 1], count)[1:]
         return {r: solve_path(lambda X_CT, q, r=r: self.kin[r].ik(X_CT, q), dense[r], q0[r]) for r in robots}
@@ -699,7 +781,8 @@ class ActionMotions:
               q_now: dict[str, np.ndarray], carry_spacing_m: Optional[float] = None) -> Motion:
         """Lay the held ply (flat mesh nodes (n, 2) mm, for how far it hangs): drop TCP poses ``X_CT``
         (4×4, m) per robot, from ``q_now`` (where the pick ended). Its segments: carry (a team at
-        ``carry_spacing_m``, to the approach poses where the drop begins, at that spacing), steady
+        ``carry_spacing_m`` between its bars' inner edges, `roll_widening_m`, its bars at the angle
+        they picked at, `bars_as_carried`, to the approach poses where the drop begins), steady
         (`STEADY_S` there), drop (the straight descent; where the cell has ``laydown`` on, a
         team's down to where its ply first touches the form and then along the form to the drop
         poses, `_laid_down`), press (the ``place_seconds`` dwell: the release), retreat (to the
@@ -708,7 +791,7 @@ class ActionMotions:
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
         stages = self._laid_down(X_CT)
-        pre, arrival = self._backed_off(X_CT), self._backed_off(stages[0])  # arrival: as `_arrival`
+        pre, arrival = self._backed_off(X_CT), bars_as_carried(self._arrival(X_CT), start)
         travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
         high_a, high_b = {}, {}
         for r in robots:
@@ -716,8 +799,9 @@ class ActionMotions:
             high_a[r][2, 3] = travel_z
             high_b[r] = arrival[r].copy()
             high_b[r][2, 3] = travel_z
-        high_a, high_b = at_spacing(high_a, carry_spacing_m), at_spacing(high_b, carry_spacing_m)
-        arrive = at_spacing(arrival, carry_spacing_m)  # where the drop begins, at the carry spacing
+        widths = {r: self.cell.gripper(grips[r].gripper).width_mm / 1000.0 for r in robots}
+        high_a, high_b = (at_carry_spacing(X, carry_spacing_m, widths) for X in (high_a, high_b))
+        arrive = at_carry_spacing(arrival, carry_spacing_m, widths)  # where the drop begins
         legs = {r: [start[r], high_a[r], high_b[r], arrive[r]] for r in robots}
         try:
             carry = self._cartesian(legs, q_now)

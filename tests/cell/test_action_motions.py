@@ -16,9 +16,11 @@ from pipeline.cell.motion import (
     ActionMotions,
     MotionError,
     at_spacing,
+    bars_as_carried,
     grip_pose,
     interpolate_poses,
     pose,
+    roll_widening_m,
     solve_path,
     time_parameterise,
 )
@@ -251,6 +253,29 @@ def test_a_team_carries_its_ply_inside_the_admissible_spacing_band(moves):
     assert gap({r: q_drop[drop.columns[r]] for r in ("rob1", "rob2")})[0] == pytest.approx(1.2, abs=1e-3)  # the chord
 
 
+def test_a_team_keeps_its_bars_apart_to_a_fraction_of_a_mm_on_the_carry(moves):
+    """Two bars yawed 22° off the rails, staggered 0.53 m along them, carried 3.6 m from the table
+    to a flat form: between the waypoints each arm's timed joint spline strays its own way, which
+    at a waypoint every 0.1 m moved one TCP against the other by 1.4 mm here (3.9 mm on the corpus
+    part this came from), pulling taut a ply carried a few mm slack (`TEAM_POSE_STEP_M`)."""
+    c, s = np.cos(np.radians(-22.2)), np.sin(np.radians(-22.2))
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ DOWN
+    grips = {}
+    for r, pick, drop in (("rob1", [1301.5, -30.3, 850.3], [4929.5, -192.2, 1000.3]),
+                          ("rob2", [1898.5, 30.3, 850.3], [5526.4, -131.6, 1000.3])):
+        grips[r] = _grip(r, pick, drop).model_copy(update={
+            "pick_tcp": Pose(position=pick, rotation=R.tolist()), "drop_tcp": Pose(position=drop, rotation=R.tolist())})
+    nodes = np.array([[-700.0, -100.0], [700.0, -100.0], [700.0, 100.0], [-700.0, 100.0]])
+    _, place, _ = moves.cycle(["rob1", "rob2"], grips, nodes)
+    carry = place.segments[0]
+    relative = []
+    for t in np.linspace(0.0, carry.trajectory.duration_s, 400):
+        q = carry.trajectory(t)
+        A, B = (moves.kin[r].fk(q[carry.columns[r]]) for r in ("rob1", "rob2"))
+        relative.append((np.linalg.inv(A) @ B)[:3, 3])
+    assert np.ptp(np.array(relative), axis=0).max() < 1e-3   # 1.4 mm at a waypoint every 0.1 m, 0.6 mm at 0.05 m
+
+
 def test_at_spacing_moves_two_poses_along_the_line_between_them():
     """Above a curved form a team's approach poses differ in height: the spacing is the distance
     between the TCPs, not its horizontal part (else the ply is stretched on the way down)."""
@@ -263,6 +288,91 @@ def test_at_spacing_moves_two_poses_along_the_line_between_them():
     assert np.array_equal(moved["rob1"][:3, :3], X["rob1"][:3, :3])
     assert np.array_equal(at_spacing({"rob1": X["rob1"]}, 0.290)["rob1"], X["rob1"])  # one robot: kept
     assert all(np.array_equal(at_spacing(X, None)[r], X[r]) for r in X)
+
+
+def _rolled(angle_deg: float) -> np.ndarray:
+    """`DOWN` rolled about the bar (the TCP's x) by ``angle_deg``: a bar lying on a curved form's slope."""
+    c, s = np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg))
+    return DOWN @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def test_bars_rolled_onto_a_curved_form_part_their_inner_edges():
+    """Two 120 mm bars 0.6 m apart rolled ±20° about their own axes (a convex crown between them)
+    draw their inner edges in towards their TCPs: 2 × 60 mm × (1 − cos 20°) farther apart."""
+    widths = {"rob1": 0.12, "rob2": 0.12}
+    level = {"rob1": pose([5.2, -0.3, 1.0], DOWN), "rob2": pose([5.2, 0.3, 1.0], DOWN)}
+    assert roll_widening_m(level, widths) == pytest.approx(0.0, abs=1e-12)
+    crown = {"rob1": pose([5.2, -0.3, 1.0], _rolled(20.0)), "rob2": pose([5.2, 0.3, 1.0], _rolled(-20.0))}
+    inner_up = [crown[r][:3, 3] + 0.06 * sign * crown[r][:3, 1] for r, sign in (("rob1", -1), ("rob2", 1))]
+    assert inner_up[0][2] == pytest.approx(inner_up[1][2])  # the crown: both inner edges rise alike
+    assert roll_widening_m(crown, widths) == pytest.approx(0.12 * (1 - np.cos(np.radians(20.0))))
+    assert roll_widening_m({"rob1": crown["rob1"]}, widths) == 0.0
+
+
+def test_a_team_carries_its_bars_at_the_angle_they_picked_at():
+    """Drop poses pitched apart along their bars (bars yawed ±6° off a convex form's axis, each on
+    the form's slope at its grip, rolled onto it) are turned, each the least way, back to the 12°
+    between the bars as picked, in one plane; a bar keeps its roll about its own axis."""
+    def yawed(R, deg):
+        c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ R
+
+    def pitched(R, deg):  # about the TCP's y: the bar's far end up
+        c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        return R @ np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+    picked = {"rob1": pose([1.6, -0.3, 1.2], yawed(DOWN, 6.0)), "rob2": pose([1.6, 0.3, 1.2], yawed(DOWN, -6.0))}
+    drop = {"rob1": pose([5.2, -0.3, 1.0], pitched(yawed(_rolled(12.0), 6.0), 3.5)),
+            "rob2": pose([5.3, 0.3, 1.0], pitched(yawed(_rolled(-12.0), -6.0), -1.0))}
+    turned = bars_as_carried(drop, picked)
+    x = {r: turned[r][:3, 0] for r in turned}
+    assert np.degrees(np.arccos(x["rob1"] @ x["rob2"])) == pytest.approx(12.0, abs=1e-6)
+    for r in drop:
+        R = turned[r][:3, :3]
+        assert R.T @ R == pytest.approx(np.eye(3), abs=1e-9) and np.linalg.det(R) == pytest.approx(1.0)
+        assert np.array_equal(turned[r][:3, 3], drop[r][:3, 3])
+        assert np.degrees(np.arccos(np.clip(x[r] @ drop[r][:3, 0], -1, 1))) < 3.5  # the least turn
+        # the roll: the bar's y stays as far out of the plane of the two bars as it was rolled
+        normal = np.cross(x["rob1"], x["rob2"]) / np.linalg.norm(np.cross(x["rob1"], x["rob2"]))
+        assert abs(turned[r][:3, 1] @ normal) == pytest.approx(np.sin(np.radians(12.0)), abs=0.02)
+    parallel = {"rob1": pose([1.6, -0.3, 1.2], DOWN), "rob2": pose([1.6, 0.3, 1.2], DOWN)}
+    assert np.allclose(bars_as_carried(drop, parallel)["rob1"][:3, 0], bars_as_carried(drop, parallel)["rob2"][:3, 0])
+    assert np.array_equal(bars_as_carried({"rob1": drop["rob1"]}, picked)["rob1"], drop["rob1"])
+
+
+def test_a_team_carries_bars_rolled_for_a_crown_closer_by_what_the_roll_parts(moves):
+    """Drop poses rolled ±20° about the bars (a convex crown between the grips): the team arrives
+    above them with its bars' inner edges as far apart as level bars' at the carry spacing, its TCPs
+    closer by `roll_widening_m`; the drop then goes to the drop poses."""
+    material = MaterialProps(name="NCF", areal_weight_kg_m2=0.3, thickness_mm=0.3, air_permeable=False,
+                             bending_rigidity_Nm=2.682e-4, max_strain=0.03, friction=0.4, tack_Pa=10.0,
+                             source="test")
+    half = 300.0
+    grips = {r: _grip(r, [1600.0, y, 851.0], [5200.0, y, 1001.0]).model_copy(update={"grip_point_2d": [0.0, y]})
+             for r, y in (("rob1", -half), ("rob2", half))}
+    for r, roll in (("rob1", 20.0), ("rob2", -20.0)):
+        grips[r] = grips[r].model_copy(update={"drop_tcp": Pose(position=grips[r].drop_tcp.position,
+                                                                 rotation=_rolled(roll).tolist())})
+    nodes = np.array([[-500.0, -360.0], [500.0, -360.0], [500.0, 360.0], [-500.0, 360.0]])
+    spacing = moves.carry_spacing_m(["rob1", "rob2"], grips, nodes, material)
+    width = moves.cell.gripper("SV-1800").width_mm / 1000.0
+    _, place, _ = moves.cycle(["rob1", "rob2"], grips, nodes, material)
+    kin = moves.kin
+
+    def tcps(segment, t):
+        q = segment.trajectory(t)
+        return {r: kin[r].fk(q[segment.columns[r]]) for r in ("rob1", "rob2")}
+
+    carry = place.segments[0]
+    arrived = tcps(carry, carry.trajectory.duration_s)
+    inner = [arrived[r][:3, 3] + 0.5 * width * sign * arrived[r][:3, 1] for r, sign in (("rob1", -1), ("rob2", 1))]
+    assert np.linalg.norm((inner[1] - inner[0])[1:]) == pytest.approx(spacing - width, abs=5e-4)
+    apart = np.linalg.norm(arrived["rob2"][:3, 3] - arrived["rob1"][:3, 3])
+    assert spacing - apart == pytest.approx(width * (1 - np.cos(np.radians(20.0))), abs=5e-4)
+    drop = place.segments[2]
+    laid = tcps(drop, drop.trajectory.duration_s)
+    for r in grips:
+        assert laid[r][:3, 3] == pytest.approx(np.array(grips[r].drop_tcp.position) / 1000.0, abs=1e-3)
 
 
 def test_a_team_lays_its_ply_down_along_a_trough_from_its_bottom(moves):
