@@ -381,6 +381,12 @@ def at_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[
     return {ra: translated(X_CT_a, u, shift), rb: translated(X_CT_b, -u, shift)}
 
 
+def _same_way(A: np.ndarray, B: np.ndarray) -> float:
+    """1.0 where the TCP poses ``A`` and ``B`` point their x axes (their bars) the same way, −1.0 where
+    opposite (two robots facing each other across a ply)."""
+    return 1.0 if A[:3, 0] @ B[:3, 0] >= 0.0 else -1.0
+
+
 def roll_widening_m(X_CT: dict[str, np.ndarray], widths_m: dict[str, float]) -> float:
     """How much farther apart (m), across the bars, a team's inner bar edges are at the TCP poses
     ``X_CT`` (4×4; each bar along its TCP's x, ``widths_m`` wide along its y) than level bars' at
@@ -392,7 +398,7 @@ def roll_widening_m(X_CT: dict[str, np.ndarray], widths_m: dict[str, float]) -> 
     if len(X_CT) != 2:
         return 0.0
     (ra, A), (rb, B) = X_CT.items()
-    axis = A[:3, 0] + B[:3, 0]
+    axis = A[:3, 0] + _same_way(A, B) * B[:3, 0]
     axis /= np.linalg.norm(axis)
 
     def across(v):
@@ -439,15 +445,16 @@ def bars_as_carried(X_CT: dict[str, np.ndarray], X_CT_from: dict[str, np.ndarray
     (ra, A), (rb, B) = X_CT.items()
     x_from = [X_CT_from[r][:3, 0] for r in (ra, rb)]
     angle = float(np.arccos(np.clip(abs(x_from[0] @ x_from[1]), -1.0, 1.0)))
-    mean = A[:3, 0] + B[:3, 0]
+    flip = _same_way(A, B)
+    mean = A[:3, 0] + flip * B[:3, 0]
     mean /= np.linalg.norm(mean)
     normal = A[:3, 2] + B[:3, 2]
     normal -= (normal @ mean) * mean
     normal /= np.linalg.norm(normal)
     side = 1.0 if np.cross(mean, A[:3, 0]) @ normal >= 0 else -1.0
     turned = {}
-    for r, X, sign in ((ra, A, side), (rb, B, -side)):
-        target = Rotation.from_rotvec(sign * 0.5 * angle * normal).apply(mean)
+    for r, X, sign, way in ((ra, A, side, 1.0), (rb, B, -side, flip)):
+        target = way * Rotation.from_rotvec(sign * 0.5 * angle * normal).apply(mean)
         turn, _ = Rotation.align_vectors([target], [X[:3, 0]])
         turned[r] = X.copy()
         turned[r][:3, :3] = turn.as_matrix() @ X[:3, :3]

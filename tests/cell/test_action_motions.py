@@ -290,6 +290,10 @@ def test_at_spacing_moves_two_poses_along_the_line_between_them():
     assert all(np.array_equal(at_spacing(X, None)[r], X[r]) for r in X)
 
 
+FACING = np.diag([-1.0, -1.0, 1.0, 1.0])
+"""A TCP pose turned half round its z (``X @ FACING``): its bar the same, its x the other way."""
+
+
 def _rolled(angle_deg: float) -> np.ndarray:
     """`DOWN` rolled about the bar (the TCP's x) by ``angle_deg``: a bar lying on a curved form's slope."""
     c, s = np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg))
@@ -307,6 +311,8 @@ def test_bars_rolled_onto_a_curved_form_part_their_inner_edges():
     assert inner_up[0][2] == pytest.approx(inner_up[1][2])  # the crown: both inner edges rise alike
     assert roll_widening_m(crown, widths) == pytest.approx(0.12 * (1 - np.cos(np.radians(20.0))))
     assert roll_widening_m({"rob1": crown["rob1"]}, widths) == 0.0
+    facing = dict(crown, rob2=crown["rob2"] @ FACING)  # the robots facing each other: the same bars
+    assert roll_widening_m(facing, widths) == pytest.approx(roll_widening_m(crown, widths))
 
 
 def test_a_team_carries_its_bars_at_the_angle_they_picked_at():
@@ -338,6 +344,9 @@ def test_a_team_carries_its_bars_at_the_angle_they_picked_at():
     parallel = {"rob1": pose([1.6, -0.3, 1.2], DOWN), "rob2": pose([1.6, 0.3, 1.2], DOWN)}
     assert np.allclose(bars_as_carried(drop, parallel)["rob1"][:3, 0], bars_as_carried(drop, parallel)["rob2"][:3, 0])
     assert np.array_equal(bars_as_carried({"rob1": drop["rob1"]}, picked)["rob1"], drop["rob1"])
+    facing = bars_as_carried(dict(drop, rob2=drop["rob2"] @ FACING), dict(picked, rob2=picked["rob2"] @ FACING))
+    assert facing["rob2"] == pytest.approx(turned["rob2"] @ FACING)  # robots facing each other: the same
+    assert facing["rob1"] == pytest.approx(turned["rob1"])
 
 
 def test_a_team_carries_bars_rolled_for_a_crown_closer_by_what_the_roll_parts(moves):
