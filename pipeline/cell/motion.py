@@ -95,6 +95,12 @@ def pose_count(X_a: np.ndarray, X_b: np.ndarray, step_m: float = 0.1, step_rad: 
     return max(2, int(np.ceil(max(distance / step_m, angle / step_rad))) + 1)
 
 
+def _near(X_a: np.ndarray, X_b: np.ndarray, distance_m: float = 1e-3, angle_rad: float = 1e-3) -> bool:
+    """The poses ``X_a`` and ``X_b`` (4×4) within ``distance_m`` and ``angle_rad`` of each other."""
+    turn = Rotation.from_matrix(X_a[:3, :3].T @ X_b[:3, :3]).magnitude()
+    return bool(np.linalg.norm(X_b[:3, 3] - X_a[:3, 3]) < distance_m and turn < angle_rad)
+
+
 def interpolate_poses(X_a: np.ndarray, X_b: np.ndarray, count: Optional[int] = None) -> list[np.ndarray]:
     """``count`` poses (default `pose_count`) on the straight line from ``X_a`` to ``X_b``
     (rotation by slerp), both ends included."""
@@ -552,15 +558,24 @@ class ActionMotions:
         """Joint paths along each robot's straight Cartesian legs through ``poses`` (same count per
         robot). The robots of a team get the same number of waypoints on each leg, so at every
         waypoint each is the same fraction along its leg and the ply between them keeps its shape, and
-        waypoints every `TEAM_POSE_STEP_M`, so that it keeps it between them too."""
+        waypoints every `TEAM_POSE_STEP_M`, so that it keeps it between them too. A pose within a mm
+        of the one before it is left out (the last kept instead of the one before): the timed spline
+        through a leg that short and the long ones beside it swung a team's TCPs 12 mm apart and
+        back on the first 0.6 s of a carry."""
         robots = list(poses)
-        legs = len(poses[robots[0]]) - 1
         step_m = TEAM_POSE_STEP_M if len(robots) > 1 else 0.1
+        corners = [0]   # a leg of under a mm is no leg: the spline through it swings by several mm
+        for k in range(1, len(poses[robots[0]])):
+            if all(_near(poses[r][corners[-1]], poses[r][k]) for r in robots):
+                if k == len(poses[robots[0]]) - 1 and len(corners) > 1:
+                    corners[-1] = k
+                continue
+            corners.append(k)
         dense = {r: [poses[r][0]] for r in robots}
-        for k in range(legs):
-            count = max(pose_count(poses[r][k], poses[r][k + 1], step_m) for r in robots)
+        for a, b in zip(corners, corners[1:]):
+            count = max(pose_count(poses[r][a], poses[r][b], step_m) for r in robots)
             for r in robots:
-                dense[r] += interpolate_poses(poses[r][k], poses[r][k + 1], count)[1:]
+                dense[r] += interpolate_poses(poses[r][a], poses[r][b], count)[1:]
         return {r: solve_path(lambda X_CT, q, r=r: self.kin[r].ik(X_CT, q), dense[r], q0[r]) for r in robots}
 
     def _backed_off(self, X_CT: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -763,7 +778,8 @@ class ActionMotions:
         q_grip = {r: down[r][-1] for r in robots}
         hold = JointTrajectory.hold(np.concatenate([q_grip[r] for r in robots]), dwell)
         segments.append(Segment("grip", hold, descend.columns))
-        lifted = at_spacing({r: above[r] for r in robots}, carry_spacing_m)
+        widths = {r: self.cell.gripper(grips[r].gripper).width_mm / 1000.0 for r in robots}
+        lifted = at_carry_spacing({r: above[r] for r in robots}, carry_spacing_m, widths)
         up = self._cartesian({r: [X_CT[r], lifted[r]] for r in robots}, q_grip)
         segments.append(self._timed("lift", robots, up))
         q_end = {r: up[r][-1] for r in robots}

@@ -276,6 +276,24 @@ def test_a_team_keeps_its_bars_apart_to_a_fraction_of_a_mm_on_the_carry(moves):
     assert np.ptp(np.array(relative), axis=0).max() < 1e-3   # 1.4 mm at a waypoint every 0.1 m, 0.6 mm at 0.05 m
 
 
+def test_a_leg_under_a_mm_does_not_swing_the_team_apart(moves):
+    """A team closing by half a mm (a carry spacing a hair from where the lift left it) and then
+    carrying 0.6 m: the spline through that short leg and the long one after it swung the TCPs 12 mm
+    apart and back; the short leg is left out."""
+    start = {"rob1": pose([2.0, -0.3, 1.35], DOWN), "rob2": pose([2.1, 0.3, 1.35], DOWN)}
+    closer = at_spacing(start, np.linalg.norm(start["rob2"][:3, 3] - start["rob1"][:3, 3]) - 5e-4)
+    far = {r: X @ pose([0.6, 0.0, 0.0], np.eye(3)) for r, X in closer.items()}
+    q0 = {r: moves.kin[r].ik(start[r], moves.home[r]).q for r in start}
+    paths = moves._cartesian({r: [start[r], closer[r], far[r]] for r in start}, q0)
+    carry = moves._timed("carry", list(start), paths, held=True)
+    apart = []
+    for t in np.linspace(0.0, carry.trajectory.duration_s, 300):
+        q = carry.trajectory(t)
+        A, B = (moves.kin[r].fk(q[carry.columns[r]]) for r in ("rob1", "rob2"))
+        apart.append(np.linalg.norm(B[:3, 3] - A[:3, 3]))
+    assert np.ptp(apart) < 1e-3
+
+
 def test_at_spacing_moves_two_poses_along_the_line_between_them():
     """Above a curved form a team's approach poses differ in height: the spacing is the distance
     between the TCPs, not its horizontal part (else the ply is stretched on the way down)."""
