@@ -69,8 +69,10 @@ HELD_ACCELERATION_SCALE = 0.35
 starts and stops at full acceleration swings the hanging ply's free flaps out and whips them down
 over the mold, where they fold as the ply is laid (the lift and the rise, straight up over the
 table, keep the full limits)."""
+POSE_STEP_M = 0.1
+"""One robot's straight legs get a waypoint this often (`pose_count`)."""
 TEAM_POSE_STEP_M = 0.05
-"""A team's straight legs get a waypoint this often (one robot's every 0.1 m, `pose_count`): between
+"""A team's straight legs get a waypoint this often (one robot's every `POSE_STEP_M`): between
 waypoints the timed joint spline strays from the straight line, each robot its own way, and a ply
 between two bars carried a few mm slack is pulled taut by the difference (measured on a flat part's
 carry of 3.6 m: the TCPs' relative position varied by 3.9 mm at 0.1 m, 0.3 mm at 0.05 m)."""
@@ -86,7 +88,7 @@ class MotionError(Infeasible):
 # --------------------------------------------------------------------------- poses
 
 
-def pose_count(X_a: np.ndarray, X_b: np.ndarray, step_m: float = 0.1, step_rad: float = 0.15) -> int:
+def pose_count(X_a: np.ndarray, X_b: np.ndarray, step_m: float = POSE_STEP_M, step_rad: float = 0.15) -> int:
     """How many poses `interpolate_poses` needs from ``X_a`` to ``X_b``: the longer of the
     translation (``step_m`` per step) and the rotation (``step_rad`` per step) decides; at least 2."""
     distance = np.linalg.norm(X_b[:3, 3] - X_a[:3, 3])
@@ -563,7 +565,7 @@ class ActionMotions:
         through a leg that short and the long ones beside it swung a team's TCPs 12 mm apart and
         back on the first 0.6 s of a carry."""
         robots = list(poses)
-        step_m = TEAM_POSE_STEP_M if len(robots) > 1 else 0.1
+        step_m = TEAM_POSE_STEP_M if len(robots) > 1 else POSE_STEP_M
         corners = [0]   # a leg of under a mm is no leg: the spline through it swings by several mm
         for k in range(1, len(poses[robots[0]])):
             if all(_near(poses[r][corners[-1]], poses[r][k]) for r in robots):
@@ -598,6 +600,10 @@ class ActionMotions:
         points = laydown(self.mold.surface_C, 1000.0 * X_a[:3, 3], 1000.0 * X_b[:3, 3],
                          bar_axis=X_a[:3, 0]) / 1000.0
         return [{ra: pose(p[0], X_a[:3, :3]), rb: pose(p[1], X_b[:3, :3])} for p in points]
+
+    def _bar_widths_m(self, grips: dict[str, Grip]) -> dict[str, float]:
+        """Each robot's gripper width (m) in ``grips``: its bar's, across it."""
+        return {r: self.cell.gripper(grip.gripper).width_mm / 1000.0 for r, grip in grips.items()}
 
     def _arrival(self, X_CT: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Where the drop begins: the approach poses above the first poses of `_laid_down`."""
@@ -778,8 +784,7 @@ class ActionMotions:
         q_grip = {r: down[r][-1] for r in robots}
         hold = JointTrajectory.hold(np.concatenate([q_grip[r] for r in robots]), dwell)
         segments.append(Segment("grip", hold, descend.columns))
-        widths = {r: self.cell.gripper(grips[r].gripper).width_mm / 1000.0 for r in robots}
-        lifted = at_carry_spacing({r: above[r] for r in robots}, carry_spacing_m, widths)
+        lifted = at_carry_spacing({r: above[r] for r in robots}, carry_spacing_m, self._bar_widths_m(grips))
         up = self._cartesian({r: [X_CT[r], lifted[r]] for r in robots}, q_grip)
         segments.append(self._timed("lift", robots, up))
         q_end = {r: up[r][-1] for r in robots}
@@ -814,7 +819,7 @@ class ActionMotions:
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
         stages = self._laid_down(X_CT)
-        pre, arrival = self._backed_off(X_CT), bars_as_carried(self._arrival(X_CT), start)
+        pre, arrival = self._backed_off(X_CT), bars_as_carried(self._backed_off(stages[0]), start)  # `_arrival`
         travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
         high_a, high_b = {}, {}
         for r in robots:
@@ -822,7 +827,7 @@ class ActionMotions:
             high_a[r][2, 3] = travel_z
             high_b[r] = arrival[r].copy()
             high_b[r][2, 3] = travel_z
-        widths = {r: self.cell.gripper(grips[r].gripper).width_mm / 1000.0 for r in robots}
+        widths = self._bar_widths_m(grips)
         high_a, high_b = (at_carry_spacing(X, carry_spacing_m, widths) for X in (high_a, high_b))
         arrive = at_carry_spacing(arrival, carry_spacing_m, widths)  # where the drop begins
         legs = {r: [start[r], high_a[r], high_b[r], arrive[r]] for r in robots}
