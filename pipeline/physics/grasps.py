@@ -15,10 +15,11 @@ its mechanics, without robots:
 3. the hanging ply moved rigidly (the best fit of the pinned particles onto where the bars carry
    them) to `APPROACH_M` plus its sag above its place, along the form's mean normal under the
    bars (so nothing of it is in the form yet), and left to swing in `SWING_S`; each bar holds its
-   pins straight, as on the table, turned with its TCP from the pick rotation to the drop
-   rotation, as the robots carry it (two straight bars on different slopes of a curved form,
-   oblique to its axis, pitch against each other and pull the fabric between them apart); a team's
-   second bar on the line between the two bars, as the simulation holds it;
+   pins straight, as on the table, turned with its TCP from the pick rotation to the rotation the
+   robots carry it at above the drop (a team's bars at the angle they picked at, each at its drop
+   roll, `pipeline.cell.motion.bars_as_carried`; its carry spacing between the bars' inner edges,
+   `pipeline.cell.motion.at_carry_spacing`); a team's second bar on the line between the two bars,
+   as the simulation holds it;
 4. lowered at `LOWER_M_S` to `APPROACH_M` above where the drop begins (the carry coming down to
    the drop approach pose), then in `DESCENT_S` one bar straight onto its place (a deformable bar
    bending onto the form on the way, as in the simulation) and so a team, or, in a cell with
@@ -39,7 +40,7 @@ here; positions in metres in the cell frame C, flat pattern in mm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -49,8 +50,8 @@ from pipeline.cell.form import PlyForm
 from pipeline.cell.laydown import laydown
 from pipeline.cell.model import Cell, TableSpec
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import carry_spacing_mm, hang_m
-from pipeline.geometry.pose import apply, pose_m_from_mm
+from pipeline.cell.motion import at_carry_spacing, bars_as_carried, carry_spacing_mm, hang_m
+from pipeline.geometry.pose import apply, pose, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
 from pipeline.physics.fabric import Cloth, FabricMaterial, under_footprint
@@ -167,6 +168,30 @@ def _second_bars_on_the_line(groups: list[np.ndarray], bars: Sequence[HeldBar], 
                                            [bar.width_mm, bar.second[2], other.width_mm])
 
 
+def _as_carried(bars: Sequence[HeldBar], picked: np.ndarray, dropped: np.ndarray,
+                spacing_m: Optional[float]) -> tuple[list[HeldBar], Optional[float], Optional[float]]:
+    """(bars, lift spacing, carry spacing; m, between the TCPs): a team's bars turned to the
+    rotations its robots carry them at above the drop (`pipeline.cell.motion.bars_as_carried`: at the
+    angle they picked at, each at its drop roll), and the TCP spacings the robots take for the carry
+    spacing ``spacing_m`` over the table and above the drop (`pipeline.cell.motion.at_carry_spacing`:
+    it holds between the bars' inner edges); one bar, or bars without rotations, as they are."""
+    if len(bars) != 2 or any(b.pick_R_C is None or b.drop_R_C is None for b in bars):
+        return list(bars), spacing_m, spacing_m
+    X_pick = {k: pose(picked[k], np.asarray(b.pick_R_C, float)) for k, b in enumerate(bars)}
+    X_drop = bars_as_carried({k: pose(dropped[k], np.asarray(b.drop_R_C, float)) for k, b in enumerate(bars)},
+                             X_pick)
+    carried = [replace(b, drop_R_C=tuple(map(tuple, X_drop[k][:3, :3]))) for k, b in enumerate(bars)]
+    if spacing_m is None:
+        return carried, None, None
+    widths = {k: b.width_mm / 1000.0 for k, b in enumerate(bars)}
+
+    def apart(X_CT: dict) -> float:
+        A, B = at_carry_spacing(X_CT, spacing_m, widths).values()
+        return float(np.linalg.norm(B[:3, 3] - A[:3, 3]))
+
+    return carried, apart(X_pick), apart(X_drop)
+
+
 def _carried(bar: HeldBar, flat: np.ndarray, picked: np.ndarray, thickness_m: float) -> Optional[np.ndarray]:
     """The pins (k, 3) m of ``bar`` as its TCP carries them to the drop: the pins ``flat`` (k, 3) on
     the table, held rigidly in the pick TCP's frame (`HeldBar.pick_R_C`, on the fabric's top face
@@ -237,7 +262,8 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     # the grip points on the table, m, at the fabric's mid-thickness (as the cloth was laid)
     picked = np.array([X_CF[:3, :3] @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF for bar in bars])
     dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
-    lifted = _at_spacing([p + up for p in on_table], picked, spacing_m)
+    carried_bars, lift_m, carry_m = _as_carried(bars, picked, dropped, spacing_m)
+    lifted = _at_spacing([p + up for p in on_table], picked, lift_m)
     move(on_table, lifted, LIFT_S, "transport")
     move(lifted, lifted, HANG_S, "transport")
 
@@ -256,17 +282,16 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
         stages = [[p + (c - d) for p, c, d in zip(places, row, dropped)] for row in path]
     else:
         stages = [places]
-    # until the descent each bar holds its pins straight, as its TCP carries them (at its drop
-    # rotation above the drop); the descent bends a snake's onto the form, as the simulation does
-    # (`pipeline.physics.plies.PlyState.drive`): two straight bars at the drop rotations of an
-    # oblique lie on a curved form pull the fabric between them apart where the form twists
-    carried = [_carried(bar, flat, p, material.thickness_m) for bar, flat, p in zip(bars, on_table, picked)]
+    # until the descent each bar holds its pins straight, as its TCP carries them (a team's at the
+    # angle they picked at, each at its drop roll, `_as_carried`); the descent bends a snake's onto
+    # the form, as the simulation does (`pipeline.physics.plies.PlyState.drive`)
+    carried = [_carried(bar, flat, p, material.thickness_m) for bar, flat, p in zip(carried_bars, on_table, picked)]
     start = [p if c is None else c + (s - p) for c, s, p in zip(carried, stages[0], places)]
     normal = mold.normals(1000.0 * np.concatenate(places).mean(axis=0, keepdims=True))[0]
-    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, spacing_m)
-    above = _at_spacing([p + APPROACH_M * normal for p in start], dropped, spacing_m)
+    high = _at_spacing([p + (APPROACH_M + sag / 1000.0) * normal for p in start], dropped, carry_m)
+    above = _at_spacing([p + APPROACH_M * normal for p in start], dropped, carry_m)
     for stage in (high, above):   # a team's second bar keeps to the line between the two bars, as the robots carry it
-        _second_bars_on_the_line(stage, bars, pins, cloth.uv_mm)
+        _second_bars_on_the_line(stage, carried_bars, pins, cloth.uv_mm)
     R, t = _fit(np.concatenate(lifted), np.concatenate(high))    # the hanging ply clear of the form
     cloth.move_rigidly(R, t)
     moved = [p @ R.T + t for p in lifted]

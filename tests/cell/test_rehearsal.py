@@ -56,7 +56,8 @@ def test_every_option_carries_its_rehearsal_and_its_layout(cell):
     assert all(o.rehearsal is None for o in single.options)       # one bar: nothing to compare, nothing to tear
     assert team.options and team.options[0].layout in TEAM_LAYOUTS.values()
     for option in team.options:
-        assert option.rehearsal.folded_triangles < 2 and option.rehearsal.max_strain < NCF.max_strain
+        assert option.rehearsal.particles > 0 and option.rehearsal.max_strain < NCF.max_strain
+    assert team.options[0].rehearsal.folded_triangles < 2     # the best: whatever the others fold, not it
 
 
 def test_a_ply_every_layout_tears_is_infeasible_with_that_reason(cell):

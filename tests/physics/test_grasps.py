@@ -70,13 +70,16 @@ def test_the_full_cloth_agrees_with_the_coarse_one_on_both_layouts(cell):
     assert rims.cost < middle.cost
 
 
-def test_straight_bars_oblique_on_a_curved_form_tear_the_ply_apart(cell):
+def test_bars_oblique_on_a_curved_form_are_carried_as_they_picked(cell):
     # a 345 x 1100 mm ply 50 degrees oblique to the axis of a concave tool: its long rims are the
-    # team's; carried straight at their drop rotations, the two bars lie on different slopes of the
-    # form and pitch against each other, pulling the fabric between them apart (as the simulation
-    # carries them); the bars across the axis are not pitched apart and carry it
+    # team's, and their drop poses lie on different slopes of the form, pitched against each other;
+    # carried straight into that pitch the two bars pulled the fabric between them apart (8.9 %
+    # strain); the robots carry them at the angle they picked at until the drop turns each onto its
+    # pose (`pipeline.cell.motion.bars_as_carried`), and so does the rehearsal: both layouts carry it
     shape = shapely.affinity.rotate(rectangle(345, 1100, centre=(500, 1000)), 50)
     result = assign(make_plies([shape], tool="cylinder"), cell, rehearse=grasps.rehearse_option).plies[0]
-    assert [o.id for o in result.options if not o.spare] == ["rob1+rob2:across"]   # and one bar as its spare
-    assert any(d.startswith("rob1+rob2 (rims along the mold axis): it tears away (strain") for d in result.dropped)
-    assert result.options[0].rehearsal.max_strain < NCF.max_strain
+    teams = [o for o in result.options if not o.spare]
+    assert {o.id for o in teams} == {"rob1+rob2", "rob1+rob2:across"} and not result.dropped
+    along = next(o for o in teams if o.id == "rob1+rob2")
+    assert along.rehearsal.max_strain < 0.1 * NCF.max_strain
+    assert along.rehearsal.placement_mean_mm < 2.0 and along.rehearsal.folded_triangles == 0
