@@ -147,19 +147,28 @@ rims along the mold axis first, where the two wrists keep apart best), and the c
 smaller differences (a corner of its mesh flicked up: 100 mm at one node) decide nothing."""
 
 
+STRAIN_SHARE = 0.5
+"""A layout whose rehearsal stretches its ply beyond this share of what the material holds goes
+behind one that does not (`ranked`): the coarse cloth's strain runs below the full one's (s9037's
+heavy UD, which holds 2 %: its rims along the axis rehearsed at 1.1 and 1.5 % and tore in the
+simulation, its rims across at 0.3 and 0.4 % did not)."""
+
+
 def has_second_bar(option: Option) -> bool:
     return any(g.second_bar is not None for g in option.grips)
 
 
 def ranked(options: list[Option], folding: Callable[[Option], bool],
-           overhanging: Callable[[Option], bool] = lambda option: False) -> list[Option]:
+           overhanging: Callable[[Option], bool] = lambda option: False,
+           straining: Callable[[Option], bool] = lambda option: False) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
     one folds, the one of the shortest unheld flap; where a robot's second bar keeps a layout's flap
     within the size rule's overhang, the layouts not ``overhanging`` it only (the second bar is there
-    for the flap the others leave); then the best of the group's other layouts by the same rule, and
-    so on (the plan takes a later layout where the earlier ones are unsafe)."""
+    for the flap the others leave); of those, the ones not ``straining`` the ply (`strains`), where
+    any is not; then the best of the group's other layouts by the same rule, and so on (the plan
+    takes a later layout where the earlier ones are unsafe)."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 
@@ -170,6 +179,7 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
         within = [o for o in choice if not overhanging(o)]
         if any(has_second_bar(o) for o in within):
             choice = within
+        choice = [o for o in choice if not straining(o)] or choice
         best = choice[0]
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
@@ -187,6 +197,11 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
             out.append(best)
             left = [o for o in left if o is not best]
     return out
+
+
+def strains(option: Option, material: MaterialProps) -> bool:
+    """Whether ``option``'s rehearsal stretches its ply beyond `STRAIN_SHARE` of what ``material`` holds."""
+    return option.rehearsal is not None and option.rehearsal.max_strain > STRAIN_SHARE * material.max_strain
 
 
 def overhangs(option: Option, material: MaterialProps, cell: Cell) -> bool:
@@ -228,7 +243,8 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     clearance. A layout the cloth cannot rehearse (``rehearse`` raises ValueError) is kept without
     figures and ranks last. Without ``rehearse``: every option kept, ranked by their flaps alone."""
     def rank(options: list[Option]) -> list[Option]:
-        return ranked(options, lambda option: folds(option, material, cell), lambda option: overhangs(option, material, cell))
+        return ranked(options, lambda option: folds(option, material, cell), lambda option: overhangs(option, material, cell),
+                      lambda option: strains(option, material))
 
     if rehearse is None:
         return rank(options), []

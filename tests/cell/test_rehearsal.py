@@ -219,6 +219,27 @@ def test_the_layouts_after_the_best_follow_by_the_same_rule():
     assert [o.id for o in order] == ["across", "third", "along"]
 
 
+def test_a_layout_that_strains_its_ply_goes_behind_one_that_does_not():
+    # the rims along the axis first, unless the rehearsal stretches the ply beyond STRAIN_SHARE of
+    # what its material holds and the rims across do not (the coarse cloth's strain runs low)
+    from types import SimpleNamespace
+
+    from pipeline.cell.assign import STRAIN_SHARE, ranked, strains
+
+    def option(name, strain):
+        return SimpleNamespace(id=name, robots=["rob1", "rob2"], unheld_flap_mm=50.0, grips=[],
+                               rehearsal=figures(strain=strain))
+
+    limit = NCF.max_strain
+    along, across = option("along", 0.75 * limit), option("across", 0.2 * limit)
+    assert strains(along, NCF) and not strains(across, NCF) and STRAIN_SHARE < 0.75
+    order = ranked([along, across], folding=lambda o: False, straining=lambda o: strains(o, NCF))
+    assert [o.id for o in order] == ["across", "along"]
+    both = [option("along", 0.75 * limit), option("across", 0.8 * limit)]   # both strain: the order stands
+    assert [o.id for o in ranked(both, folding=lambda o: False, straining=lambda o: strains(o, NCF))] == ["along", "across"]
+    assert [o.id for o in ranked([along, across], folding=lambda o: False)] == ["along", "across"]
+
+
 def test_a_team_layout_expected_off_its_place_goes_behind_a_spare_that_is_not(cell):
     # a narrow ply: its rims along the axis lay it well, its rims across it fold in the rehearsal,
     # one robot's two bars (no rehearsal: a rigid tool) are its spare; the layout across follows the spare
