@@ -389,10 +389,13 @@ def at_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[
     return {ra: translated(X_CT_a, u, shift), rb: translated(X_CT_b, -u, shift)}
 
 
-def _same_way(A: np.ndarray, B: np.ndarray) -> float:
-    """1.0 where the TCP poses ``A`` and ``B`` point their x axes (their bars) the same way, −1.0 where
-    opposite (two robots facing each other across a ply)."""
-    return 1.0 if A[:3, 0] @ B[:3, 0] >= 0.0 else -1.0
+def _bars_axis(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, float]:
+    """(unit axis (3,), way) of a team's two bars at the TCP poses ``A`` and ``B``: the mean of their
+    directions (each TCP's x) and ``way`` 1.0 where they point the same way, −1.0 where opposite
+    (two robots facing each other across a ply: ``way`` × B's x is A's way)."""
+    way = 1.0 if A[:3, 0] @ B[:3, 0] >= 0.0 else -1.0
+    axis = A[:3, 0] + way * B[:3, 0]
+    return axis / np.linalg.norm(axis), way
 
 
 def roll_widening_m(X_CT: dict[str, np.ndarray], widths_m: dict[str, float]) -> float:
@@ -406,8 +409,7 @@ def roll_widening_m(X_CT: dict[str, np.ndarray], widths_m: dict[str, float]) -> 
     if len(X_CT) != 2:
         return 0.0
     (ra, A), (rb, B) = X_CT.items()
-    axis = A[:3, 0] + _same_way(A, B) * B[:3, 0]
-    axis /= np.linalg.norm(axis)
+    axis, _ = _bars_axis(A, B)
 
     def across(v):
         return v - (v @ axis) * axis
@@ -453,9 +455,7 @@ def bars_as_carried(X_CT: dict[str, np.ndarray], X_CT_from: dict[str, np.ndarray
     (ra, A), (rb, B) = X_CT.items()
     x_from = [X_CT_from[r][:3, 0] for r in (ra, rb)]
     angle = float(np.arccos(np.clip(abs(x_from[0] @ x_from[1]), -1.0, 1.0)))
-    flip = _same_way(A, B)
-    mean = A[:3, 0] + flip * B[:3, 0]
-    mean /= np.linalg.norm(mean)
+    mean, flip = _bars_axis(A, B)
     normal = A[:3, 2] + B[:3, 2]
     normal -= (normal @ mean) * mean
     normal /= np.linalg.norm(normal)
