@@ -63,6 +63,28 @@ def test_remesh_keeps_the_outline_and_interpolates_source_fields():
     assert cloth.rest_m.max() < 2 * 0.05
 
 
+@pytest.mark.parametrize("resolution_mm", [60.0, 100.0])
+def test_no_corner_hangs_on_one_triangle(resolution_mm):
+    """An outline corner on a single triangle turns about that triangle's far side as a rigid flap;
+    on generated parts such a right-angle corner beyond a gripper turned over as its ply was laid."""
+    outlines = [np.array([[0, 0], [1000, 0], [1000, 600], [0, 600]], float),          # rectangle
+                np.array([[0, 0], [1200, 0], [900, 500], [100, 500]], float),         # trapezoid
+                np.array([[0, 0], [800, 0], [0, 300]], float),                        # acute corner
+                np.array([[0, 0], [600, 0], [600, 200], [200, 200], [200, 500], [0, 500]], float)]   # L
+    ears = corners = 0
+    for nodes in outlines:
+        for turn_deg in (0.0, 17.0, 33.0):
+            turned = nodes @ rotation_z(turn_deg)[:2, :2].T
+            fan = np.array([[0, k, k + 1] for k in range(1, len(nodes) - 1)])
+            uv, tris = F.remesh(turned, fan, resolution_mm)
+            on = np.bincount(tris.ravel(), minlength=len(uv))
+            assert on.min() >= 1                                       # every particle is in the cloth
+            ears += int((on == 1).sum())
+            corners += sum(np.linalg.norm(uv - c, axis=1).min() < 1e-6 for c in turned)
+    assert ears == 0
+    assert corners == sum(len(n) for n in outlines) * 3                 # and every corner is a particle
+
+
 def test_bending_energy_is_half_G_kappa_squared_on_a_cylinder():
     cloth = F.Cloth(*rectangle(1000, 600), NCF, resolution_mm=50)
     uv = cloth.uv_mm / 1000

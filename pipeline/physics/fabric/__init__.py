@@ -33,7 +33,8 @@ Model (what `Cloth.step` integrates)
   ``resolution_mm`` (axes at ``grid_angle_deg`` in F; put one axis along the
   mold axis so the fold lines are grid lines), clipped to the ply's outline
   (shapely), plus the outline's corners and points between them, Delaunay
-  triangulated (scipy) and kept inside the outline. Each particle keeps its
+  triangulated (scipy) and kept inside the outline, no corner left on a single
+  triangle (an ear turns over about its far side). Each particle keeps its
   source triangle and barycentric coordinates (`Cloth.interpolate`; located by
   `pipeline.geometry.mapping.locate`, which copes with exporters' sliver triangles).
   Mass: areal weight × a third of the area of each adjacent triangle.

@@ -51,7 +51,8 @@ def remesh(nodes_2d_mm: np.ndarray, triangles: np.ndarray, resolution_mm: float,
     A grid of spacing h (axes at ``grid_angle_deg``, centred on the outline's extent)
     inside the outline shrunk by 0.35 h, plus the outline's corners (turning by more
     than 20°) and even points at most h apart between them, Delaunay-triangulated;
-    triangles whose centroid falls outside the outline, and slivers, are dropped.
+    triangles whose centroid falls outside the outline, and slivers, are dropped; a corner left on
+    one triangle is mended (`_without_ears`).
     """
     nodes = np.asarray(nodes_2d_mm, dtype=float)[:, :2]
     tris = np.asarray(triangles, dtype=np.int64)
@@ -81,10 +82,66 @@ def remesh(nodes_2d_mm: np.ndarray, triangles: np.ndarray, resolution_mm: float,
     inside = shapely.contains_xy(outline.buffer(1e-6 * h), cent[:, 0], cent[:, 1])
     tri = tri[inside]
     tri = tri[triangle_areas(pts, tri) > 0.02 * h * h]
+    pts, tri = _without_ears(pts, tri, 0.02 * h * h)
     used = np.unique(tri)
     index = -np.ones(len(pts), np.int64)
     index[used] = np.arange(used.size)
     return pts[used], index[tri]
+
+
+def _without_ears(pts: np.ndarray, tri: np.ndarray, least_area: float) -> tuple[np.ndarray, np.ndarray]:
+    """(points, triangles): ``pts`` (p, 2) and ``tri`` (t, 3) with no ear left that can be mended.
+
+    An ear, an outline corner on one triangle, hangs on the rest of the cloth by that triangle's
+    far side alone: it turns about that side as a rigid flap, which one bending stencil resists,
+    and a right-angle corner beyond a gripper turned over onto the ply's underside as its ply was
+    laid (80 mm off its place, on 4 of 8 plies that failed on generated parts). Mended, the corner
+    lies on two triangles and on a vertex off that side, and bends as the rest of the cloth does:
+    the far side flipped to the diagonal from the corner to the vertex beyond it, or, where that
+    quadrilateral is not convex or the corner's sides run on along the outline (an acute corner),
+    the two triangles replaced by a fan of four round a point added at their vertices' mean. A
+    mend that would leave a triangle under ``least_area`` or turned over is not made."""
+    pts, tri = np.asarray(pts, float), tri.copy()
+    for _ in range(len(tri)):
+        counts = np.bincount(tri.ravel(), minlength=len(pts))
+        for t in np.flatnonzero(np.isin(tri, np.flatnonzero(counts == 1)).any(axis=1)):
+            c = next(v for v in tri[t] if counts[v] == 1)
+            a, b = (v for v in tri[t] if v != c)
+            across = np.flatnonzero((tri == a).any(axis=1) & (tri == b).any(axis=1) & (np.arange(len(tri)) != t))
+            if len(across) != 1:
+                continue
+            u = across[0]
+            d = next(v for v in tri[u] if v not in (a, b))
+            flipped = np.array([[c, a, d], [c, d, b]])
+            if _crosses(pts[c], pts[d], pts[a], pts[b]) and (triangle_areas(pts, flipped) > least_area).all():
+                tri[t], tri[u] = flipped
+                break
+            e = len(pts)
+            centre = pts[[c, a, d, b]].mean(axis=0)
+            fan = np.array([[e, c, a], [e, a, d], [e, d, b], [e, b, c]])
+            grown = np.vstack([pts, centre])
+            signs = np.sign(_signed_areas(grown, fan))
+            if abs(signs.sum()) == 4 and (triangle_areas(grown, fan) > least_area).all():
+                pts = grown
+                tri[t], tri[u] = fan[:2]
+                tri = np.vstack([tri, fan[2:]])
+                break
+        else:
+            return pts, tri
+    return pts, tri
+
+
+def _signed_areas(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Signed areas (t,) of ``tris`` (t, 3) over ``uv`` (p, 2): positive counter-clockwise."""
+    p = uv[tris]
+    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
+def _crosses(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> bool:
+    """Whether the segments p–q and r–s (2-D) cross each other inside both."""
+    def side(o, x, y):
+        return (x[0] - o[0]) * (y[1] - o[1]) - (x[1] - o[1]) * (y[0] - o[0])
+    return side(p, q, r) * side(p, q, s) < 0 and side(r, s, p) * side(r, s, q) < 0
 
 
 def _sample_ring(coords: np.ndarray, h: float, R: np.ndarray, grid_lines) -> np.ndarray:
