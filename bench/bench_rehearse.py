@@ -135,14 +135,15 @@ def main(argv: list[str]) -> int:
 
 
 PREFERENCE = [SINGLE_LAYOUT, TEAM_LAYOUTS[False], TEAM_LAYOUTS[True]]
-"""The order in which the assignment lists a ply's layouts."""
+"""The order in which the assignment lists a ply's layouts (those with a second bar, and the spares, after them)."""
 
 
 def chosen(group: list[dict], model: str) -> dict:
     """The layout a model's figures put first among a ply's rows, by the assignment's rule: of those
     that do not tear (all, when every one does), the first unless a later one is cheaper by
     `LAYOUT_MARGIN`."""
-    group = sorted(group, key=lambda r: PREFERENCE.index(r["layout"]))      # rehearsed in threads: any order
+    group = sorted(group, key=lambda r: (PREFERENCE.index(r["layout"]) if r["layout"] in PREFERENCE
+                                         else len(PREFERENCE), r["option"]))  # rehearsed in threads: any order
     ok = [r for r in group if r[f"{model}_fault"] != "tears away"] or group
     best = ok[0]
     for row in ok[1:]:

@@ -207,7 +207,8 @@ class PlyState:
         self.held_by.discard(robot)
         self.second_pins.pop(robot, None)
         self._second_shift.pop(robot, None)
-        if not self.held_by:
+        if not self.held_by:   # free, its flaps keep off the layer they lie on (no pins for it to fight)
+            self.cloth.contact_itself(True)
             self.phase = "settling"
             self.released_at = time_s
             self.x_released = self.cloth.x.copy()

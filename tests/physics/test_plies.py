@@ -1,6 +1,6 @@
 """A held ply's figures: strain and gripper loads count as held for `HELD_S`, so one frame's snap
 of the particle model is no tear-away, and a pull that lasts is; a torn ply leaves the grippers
-that tore it."""
+that tore it, and once nobody holds it, it contacts itself."""
 
 from types import SimpleNamespace
 
@@ -75,9 +75,13 @@ class TeamTrace(Trace):
         super().__init__()
         self.loads, self.released = {"rob1": 10.0, "rob2": 10.0}, []
         self.x = np.zeros((1, 3))
+        self.self_contact = False
 
     def release(self, robot):
         self.released.append(robot)
+
+    def contact_itself(self, on):
+        self.self_contact = on
 
 
 def held_by_team(cloth) -> PlyState:
@@ -104,6 +108,7 @@ def test_a_torn_ply_leaves_the_grippers_that_tore_it(strain, loads, kept):
     assert state.broke_away
     assert state.held_by == kept and sorted(cloth.released) == sorted({"rob1", "rob2"} - kept)
     assert state.phase == ("held" if kept else "settling")
+    assert cloth.self_contact == (not kept)      # a ply nobody holds keeps its flaps off its own layer
 
 
 def test_a_team_s_second_bar_keeps_to_the_line_between_the_bars_where_held_rigidly_it_would_tear_the_ply():

@@ -64,7 +64,8 @@ Model (what `Cloth.step` integrates)
   in front of its surface (so the last sweep's stretch sees the contacts); Coulomb position-based friction (the substep's
   tangential slip is cancelled while below μ × penetration, else shortened by it), plus the material's tack on a ply
   nobody holds (its shear stress τ holds a further τ/m_A·h² of slip per substep: a pressed, released ply stays);
-  with ``self_contact=True`` (off by default: its cost and side effects are in `cloth.SELF_CONTACT_SPACINGS`)
+  with ``self_contact=True`` or `Cloth.contact_itself` (off by default: its cost and side effects are in
+  `cloth.SELF_CONTACT_SPACINGS`; the simulation turns it on for a ply nobody holds)
   particles that are no neighbours in the flat pattern keep 0.75 mesh spacings apart (a spatial hash), so a
   folded flap rests on the layer under it; the push-out becomes at most 0.1 m/s of outward speed (a particle found deep in
   a surface, e.g. one a gripper had pressed into it, is not launched).

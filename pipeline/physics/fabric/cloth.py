@@ -30,7 +30,8 @@ SELF_CONTACT_SPACINGS = 0.75
 """The self-contact distance (``Cloth(self_contact=True)``) in mesh spacings: more than the 0.71
 from a square cell's centre to its corners, so a fold's particles cannot slip through the layer
 under them. Off by default: on the fabric bench it costs 2.7–3.5× the CPU time and, fighting the
-bars' pins, lets a held ply spike in strain (bench/bench_fabric.py's speed study)."""
+bars' pins, lets a held ply spike in strain (bench/bench_fabric.py's speed study); the simulation
+turns it on for a ply nobody holds (`contact_itself`, `pipeline.physics.plies.PlyState.release`)."""
 SELF_CONTACT_EXCLUDED = 2.0
 """Pairs closer than this many self-contact distances in the flat pattern (neighbours) are not checked."""
 
@@ -110,8 +111,9 @@ class Cloth:
 
         # self-contact: particles that are not neighbours in the flat pattern keep SELF_CONTACT_SPACINGS
         # mesh spacings apart, enough that no particle passes between the four of a mesh cell
-        spacing_m = (resolution_mm / 1000.0) if resolution_mm else float(np.median(self.rest_m))
-        self.self_contact_m = SELF_CONTACT_SPACINGS * spacing_m if self_contact else 0.0
+        self._spacing_m = (resolution_mm / 1000.0) if resolution_mm else float(np.median(self.rest_m))
+        self.self_contact_m = 0.0
+        self.contact_itself(self_contact)
         self._rest_xy = np.ascontiguousarray(uv_m)
         self._buckets = np.zeros(2 * p + 1, np.int64)
         self._bucket_entries = np.zeros(p, np.int64)
@@ -237,6 +239,10 @@ class Cloth:
         if p_W.shape != grip["to"].shape:
             raise ValueError(f"gripper {key!r} holds {len(grip['idx'])} particles, got {p_W.shape}")
         grip["to"] = p_W.copy()
+
+    def contact_itself(self, on: bool) -> None:
+        """Turn the self-contact on or off from the next step on (see `SELF_CONTACT_SPACINGS`)."""
+        self.self_contact_m = SELF_CONTACT_SPACINGS * self._spacing_m if on else 0.0
 
     def release(self, key: str) -> None:
         """Let go: the particles become free, keeping the gripper's last velocity."""
