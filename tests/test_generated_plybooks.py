@@ -3,7 +3,7 @@ plan or in exit 3 that names every infeasible ply with its reason; never a trace
 
 The parts come from tests/factories/generator.py (flat, concave and convex tools of radius
 0.8–5 m with the axis in any direction, both dialects mixed, materials only in the file, strips,
-L-shapes and trapezoids, rotated flat frames, sliver meshes), here of 5–20 plies each: the
+L-shapes and trapezoids, rotated flat frames, sliver meshes), here of 5–16 plies each: the
 generator's larger parts (up to 60 plies) run in bench/bench_corpus.py and bench/bench_sweep.py,
 which keeps the test run within its 10 minutes."""
 
@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from pipeline.artifacts import AssignmentArtifact, PlanArtifact, PliesArtifact
 from pipeline.cli import app
 
-PARTS = list(corpus(24, seed0=1000, n_plies=(5, 20)))
+PARTS = list(corpus(24, seed0=1000, n_plies=(5, 16)))
 
 
 @pytest.mark.slow
