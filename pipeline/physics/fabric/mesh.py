@@ -37,11 +37,17 @@ def _rings(geom):
         yield from part.interiors
 
 
+def signed_areas(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Signed areas (t,) of triangles ``tris`` (t, 3) over flat points ``uv`` (p, 2), in uv's unit²:
+    positive where a triangle runs counter-clockwise."""
+    p = uv[tris]
+    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
 def triangle_areas(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Unsigned areas (t,) of triangles ``tris`` (t, 3) over flat points ``uv`` (p, 2), in uv's unit²."""
-    p = uv[tris]
-    return 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    return np.abs(signed_areas(uv, tris))
 
 
 def remesh(nodes_2d_mm: np.ndarray, triangles: np.ndarray, resolution_mm: float,
@@ -113,14 +119,15 @@ def _without_ears(pts: np.ndarray, tri: np.ndarray, least_area: float) -> tuple[
             u = across[0]
             d = next(v for v in tri[u] if v not in (a, b))
             flipped = np.array([[c, a, d], [c, d, b]])
-            if _crosses(pts[c], pts[d], pts[a], pts[b]) and (triangle_areas(pts, flipped) > least_area).all():
+            convex = shapely.crosses(shapely.LineString(pts[[c, d]]), shapely.LineString(pts[[a, b]]))
+            if convex and (triangle_areas(pts, flipped) > least_area).all():
                 tri[t], tri[u] = flipped
                 break
             e = len(pts)
             centre = pts[[c, a, d, b]].mean(axis=0)
             fan = np.array([[e, c, a], [e, a, d], [e, d, b], [e, b, c]])
             grown = np.vstack([pts, centre])
-            signs = np.sign(_signed_areas(grown, fan))
+            signs = np.sign(signed_areas(grown, fan))
             if abs(signs.sum()) == 4 and (triangle_areas(grown, fan) > least_area).all():
                 pts = grown
                 tri[t], tri[u] = fan[:2]
@@ -129,19 +136,6 @@ def _without_ears(pts: np.ndarray, tri: np.ndarray, least_area: float) -> tuple[
         else:
             return pts, tri
     return pts, tri
-
-
-def _signed_areas(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Signed areas (t,) of ``tris`` (t, 3) over ``uv`` (p, 2): positive counter-clockwise."""
-    p = uv[tris]
-    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
-
-
-def _crosses(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> bool:
-    """Whether the segments p–q and r–s (2-D) cross each other inside both."""
-    def side(o, x, y):
-        return (x[0] - o[0]) * (y[1] - o[1]) - (x[1] - o[1]) * (y[0] - o[0])
-    return side(p, q, r) * side(p, q, s) < 0 and side(r, s, p) * side(r, s, q) < 0
 
 
 def _sample_ring(coords: np.ndarray, h: float, R: np.ndarray, grid_lines) -> np.ndarray:
@@ -185,10 +179,8 @@ def _sample_ring(coords: np.ndarray, h: float, R: np.ndarray, grid_lines) -> np.
 
 def orient_ccw(uv: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """``tris`` (t, 3) with every triangle counter-clockwise over ``uv`` (p, 2) (a copy)."""
-    p = uv[tris]
-    cross = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
     tris = tris.copy()
-    flip = cross < 0
+    flip = signed_areas(uv, tris) < 0
     tris[flip] = tris[flip][:, [0, 2, 1]]
     return tris
 
