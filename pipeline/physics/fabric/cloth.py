@@ -112,7 +112,6 @@ class Cloth:
         # self-contact: particles that are not neighbours in the flat pattern keep SELF_CONTACT_SPACINGS
         # mesh spacings apart, enough that no particle passes between the four of a mesh cell
         self._spacing_m = (resolution_mm / 1000.0) if resolution_mm else float(np.median(self.rest_m))
-        self.self_contact_m = 0.0
         self.contact_itself(self_contact)
         self._rest_xy = np.ascontiguousarray(uv_m)
         self._buckets = np.zeros(2 * p + 1, np.int64)
