@@ -29,6 +29,7 @@ from pipeline.cell import robot as robot_module  # noqa: E402
 from pipeline.cell.model import load_cell  # noqa: E402
 from pipeline.cell.robot import RobotKinematics  # noqa: E402
 from pipeline.geometry.pose import pose  # noqa: E402
+from pipeline.physics.fabric import clear_remesh_cache  # noqa: E402
 from pipeline.stages import assign, parse  # noqa: E402
 
 SAMPLES = [("fuselage_section.xml", "default.yaml"), ("fuselage_section.xml", "three_robot.yaml"), ("v5r18_plate.xml", "default.yaml")]
@@ -39,7 +40,7 @@ class TimedIk:
 
     def __init__(self):
         self.times: list[float] = []
-        self.ok = 0
+        self.solved: list[bool] = []   # appended to, not counted up: the assignment calls IK from threads
         self._original = robot_module.RobotKinematics.ik
 
     def __enter__(self):
@@ -49,7 +50,7 @@ class TimedIk:
             start = time.perf_counter()
             result = original(kin, *args, **kwargs)
             times.append(time.perf_counter() - start)
-            self.ok += bool(result.ok)
+            self.solved.append(bool(result.ok))
             return result
 
         robot_module.RobotKinematics.ik = timed
@@ -57,6 +58,10 @@ class TimedIk:
 
     def __exit__(self, *exc):
         robot_module.RobotKinematics.ik = self._original
+
+    @property
+    def ok(self) -> int:
+        return sum(self.solved)
 
 
 def bench_stage(repeat: int) -> None:
@@ -77,6 +82,7 @@ def bench_stage(repeat: int) -> None:
                     (run_dir / name).write_bytes((parsed[plybook] / name).read_bytes())
             best, best_ik = np.inf, None
             for _ in range(repeat):
+                clear_remesh_cache()   # each repeat meshes its cloths anew, as `layup assign` does
                 with TimedIk() as ik:
                     start = time.perf_counter()
                     artifact = assign.run(run_dir, cell=ROOT / "cells" / cell)

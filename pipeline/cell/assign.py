@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 import os
+import queue
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import partial
@@ -396,6 +397,11 @@ def assign_ply(ply: Ply, plies: PliesArtifact, cell: Cell, mold: Mold, kins: dic
     return PlyAssignment(name=ply.name, options=options, dropped=dropped, table=table)
 
 
+def robot_kinematics(cell: Cell) -> dict[str, RobotKinematics]:
+    """Every robot of ``cell``'s kinematic model, by name."""
+    return {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
+
+
 def assign(
     plies: PliesArtifact,
     cell: Cell,
@@ -403,16 +409,34 @@ def assign(
     kinematics: Optional[dict[str, RobotKinematics]] = None,
     progress: Optional[ProgressFn] = None,
     rehearse: Optional[Rehearse] = None,
+    workers: Optional[int] = None,
 ) -> Assignment:
     """Place the mold and find every ply's options; infeasible plies carry their reason. With
-    ``rehearse``, every team layout is rehearsed and ranked by it (step 5 of the module docstring)."""
+    ``rehearse``, every team layout is rehearsed and ranked by it (step 5 of the module docstring).
+    The plies are assigned ``workers`` at a time (None: one per core), with the same result."""
     progress = progress_or_silent(progress)
-    kins = kinematics or {r.name: RobotKinematics(cell, r.name) for r in cell.spec.robots}
+    kins = kinematics or robot_kinematics(cell)
     mold = place_mold(plies, cell.spec.mold)
+    # the plies side by side, one per core: one ply's cloth rehearsals (which release the GIL) run
+    # while another's geometry and IK do; each worker has robot models of its own (a pinocchio
+    # model's data is not shared between threads), so the result is the same as one by one
+    workers = max(1, min(len(plies.plies), workers or os.cpu_count() or 1))
+    free: queue.SimpleQueue = queue.SimpleQueue()
+    for k in range(workers):
+        free.put(kins if k == 0 else robot_kinematics(cell))
+
+    def one(ply: Ply) -> PlyAssignment:
+        own = free.get()
+        try:
+            return assign_ply(ply, plies, cell, mold, own, rehearse)
+        finally:
+            free.put(own)
+
     result = []
-    for k, ply in enumerate(plies.plies):
-        progress("assign plies", k, len(plies.plies))
-        result.append(assign_ply(ply, plies, cell, mold, kins, rehearse))
-    progress("assign plies", len(plies.plies), len(plies.plies))
+    progress("assign plies", 0, len(plies.plies))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for k, found in enumerate(pool.map(one, plies.plies), 1):
+            result.append(found)
+            progress("assign plies", k, len(plies.plies))
     return Assignment(mold=mold, robots=[r.name for r in cell.spec.robots], plies=result,
                       warnings=slide_warnings(plies, mold.X_CP[:3, :3]) + fold_warnings(plies, result, cell))

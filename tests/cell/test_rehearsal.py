@@ -261,3 +261,16 @@ def test_a_team_layout_expected_off_its_place_goes_behind_a_spare_that_is_not(ce
     assert [o.id for o in behind_spares([along, across], [folding_spare], cell)] == \
         ["rob1+rob2", "rob1+rob2:across", "rob1:spare"]
     assert not across.spare
+
+
+def test_plies_assigned_side_by_side_get_what_they_get_one_by_one(cell):
+    # each worker thread has robot models of its own and the cloth's meshes are shared read-only:
+    # a team ply, an L, a strip and a sheet give the same assignment either way
+    plies = make_plies([rectangle(1400, 1800), l_shape(1300, 1500, 550, 600, centre=(-100, 1100)),
+                        rectangle(240, 1200, centre=(0.0, 3000.0)),
+                        rectangle(900, 1400, centre=(0.0, -2500.0))])
+    one_by_one = assign(plies, cell, rehearse=rehearse_option, workers=1)
+    side_by_side = assign(plies, cell, rehearse=rehearse_option, workers=4)
+    assert [p.model_dump() for p in side_by_side.plies] == [p.model_dump() for p in one_by_one.plies]
+    assert side_by_side.warnings == one_by_one.warnings
+    assert sum(o.rehearsal is not None for p in one_by_one.plies for o in p.options) >= 3

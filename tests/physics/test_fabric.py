@@ -85,6 +85,25 @@ def test_no_corner_hangs_on_one_triangle(resolution_mm):
     assert corners == sum(len(n) for n in outlines) * 3                 # and every corner is a particle
 
 
+def test_a_remeshed_cloth_is_its_own_and_the_same_as_the_first():
+    # the last meshes are kept (a ply's layouts are rehearsed on the same cloth): each call gets
+    # arrays of its own, equal to a mesh made afresh
+    nodes = np.array([[0, 0], [600, 0], [600, 200], [200, 200], [200, 500], [0, 500]], float)
+    tris = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]])
+    F.clear_remesh_cache()
+    uv, tri = F.remesh(nodes, tris, 50.0)
+    kept = uv.copy(), tri.copy()
+    uv[:] = 0.0
+    tri[:] = 0
+    again = F.remesh(nodes, tris, 50.0)
+    F.clear_remesh_cache()
+    fresh = F.remesh(nodes, tris, 50.0)
+    for a, b, c in zip(kept, again, fresh):
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+    assert F.remesh(nodes, tris, 60.0)[0].shape != uv.shape       # another resolution, another mesh
+
+
 def test_bending_energy_is_half_G_kappa_squared_on_a_cylinder():
     cloth = F.Cloth(*rectangle(1000, 600), NCF, resolution_mm=50)
     uv = cloth.uv_mm / 1000

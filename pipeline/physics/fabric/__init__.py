@@ -88,10 +88,10 @@ converges slowly there.
 from pipeline.physics.fabric.bending import bending_energy_ratio
 from pipeline.physics.fabric.cloth import Cloth, under_footprint, warm_up
 from pipeline.physics.fabric.material import FabricMaterial
-from pipeline.physics.fabric.mesh import remesh
+from pipeline.physics.fabric.mesh import clear_remesh_cache, remesh
 from pipeline.physics.fabric.reference import elastica_cantilever, peirce_bending_length
 
 __all__ = [
-    "FabricMaterial", "Cloth", "under_footprint", "remesh", "bending_energy_ratio",
+    "FabricMaterial", "Cloth", "under_footprint", "remesh", "clear_remesh_cache", "bending_energy_ratio",
     "elastica_cantilever", "peirce_bending_length", "warm_up",
 ]

@@ -10,6 +10,7 @@ and shapely only.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -58,13 +59,29 @@ def remesh(nodes_2d_mm: np.ndarray, triangles: np.ndarray, resolution_mm: float,
     inside the outline shrunk by 0.35 h, plus the outline's corners (turning by more
     than 20°) and even points at most h apart between them, Delaunay-triangulated;
     triangles whose centroid falls outside the outline, and slivers, are dropped; a corner left on
-    one triangle is mended (`_without_ears`).
+    one triangle is mended (`_without_ears`). The last few meshes are kept (the assignment
+    rehearses each ply's layouts on the same cloth); each call gets arrays of its own.
     """
-    nodes = np.asarray(nodes_2d_mm, dtype=float)[:, :2]
-    tris = np.asarray(triangles, dtype=np.int64)
+    nodes = np.ascontiguousarray(np.asarray(nodes_2d_mm, dtype=float)[:, :2])
+    tris = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64))
     h = float(resolution_mm)
     if not h > 0:
         raise ValueError("resolution_mm must be positive")
+    uv, tri = _remeshed(nodes.tobytes(), len(nodes), tris.tobytes(), h, float(grid_angle_deg))
+    return uv.copy(), tri.copy()
+
+
+def clear_remesh_cache() -> None:
+    """Forget the meshes `remesh` keeps (a benchmark's repeats start as a new process does)."""
+    _remeshed.cache_clear()
+
+
+@functools.lru_cache(maxsize=32)
+def _remeshed(nodes: bytes, n_nodes: int, tris: bytes, h: float,
+              grid_angle_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """`remesh` of the flat mesh given by its arrays' bytes (cached)."""
+    nodes = np.frombuffer(nodes, dtype=float).reshape(n_nodes, 2)
+    tris = np.frombuffer(tris, dtype=np.int64).reshape(-1, 3)
     outline = _outline(nodes, tris)
     R = rotation_2d(math.radians(grid_angle_deg))
     # grid in the rotated frame, covering the outline
