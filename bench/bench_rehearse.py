@@ -79,7 +79,7 @@ def rehearse_part(xml: Path, cell, full: bool) -> list[dict]:
 
     checks: list = []
     started = time.perf_counter()
-    assign(plies, cell, rehearse=recording)
+    assign(plies, cell, rehearse=recording, workers=1)   # a ply at a time: its seconds are its own
     print(f"{xml.name}: assigned in {time.perf_counter() - started:.1f} s with {len(rows)} rehearsals")
     for row, call, holding in checks if full else ():   # one after the other: the timing above is the coarse one
         started = time.perf_counter()
