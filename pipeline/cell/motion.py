@@ -380,13 +380,18 @@ def at_spacing(X_CT: dict[str, np.ndarray], spacing_m: Optional[float]) -> dict[
     if spacing_m is None or len(X_CT) != 2:
         return dict(X_CT)
     (ra, X_CT_a), (rb, X_CT_b) = X_CT.items()
-    d = X_CT_b[:3, 3] - X_CT_a[:3, 3]
+    shift = spacing_shift(X_CT_a[:3, 3], X_CT_b[:3, 3], spacing_m)
+    return {ra: translated(X_CT_a, shift, 1.0), rb: translated(X_CT_b, shift, -1.0)}
+
+
+def spacing_shift(a: np.ndarray, b: np.ndarray, spacing_m: float) -> np.ndarray:
+    """The shift (3,) that, added to point ``a`` and taken from point ``b``, leaves them ``spacing_m``
+    apart: half the difference, along the line between them (zero for two points that coincide)."""
+    d = np.asarray(b, float) - np.asarray(a, float)
     distance = float(np.linalg.norm(d))
     if distance < 1e-9:
-        return dict(X_CT)
-    u = d / distance
-    shift = 0.5 * (distance - spacing_m)
-    return {ra: translated(X_CT_a, u, shift), rb: translated(X_CT_b, -u, shift)}
+        return np.zeros(3)
+    return 0.5 * (distance - spacing_m) * (d / distance)
 
 
 def _bars_axis(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, float]:
@@ -745,13 +750,13 @@ class ActionMotions:
         return None if spacing is None else spacing / 1000.0
 
     def travel_z_m(self, robots, grips: dict[str, Grip], X_CT_drop: dict[str, np.ndarray],
-                   nodes_2d_mm: np.ndarray) -> float:
+                   nodes_2d_mm: np.ndarray, arrival: Optional[dict[str, np.ndarray]] = None) -> float:
         """The carry height (m, TCP z) of ``robots`` holding a ply (flat mesh nodes (n, 2) mm) with
         ``grips`` towards the drop TCPs ``X_CT_drop``: the ply's lowest possible point (`hang_m`)
         `TRAVEL_CLEARANCE_M` above the mold and the table, and no lower than the drop approach poses
-        or the lifted poses above the table."""
+        (``arrival``, when the caller has them: `_arrival`) or the lifted poses above the table."""
         robots = list(robots)
-        pre = self._arrival(X_CT_drop)
+        pre = self._arrival(X_CT_drop) if arrival is None else arrival
         lifted = self._backed_off({r: grip_pose(grips[r], "pick") for r in robots})
         hang = hang_m(np.asarray(nodes_2d_mm, float), held_bars([grips[r] for r in robots], self.cell))
         return max([pre[r][2, 3] for r in robots] + [lifted[r][2, 3] for r in robots]
@@ -819,8 +824,9 @@ class ActionMotions:
         segments = []
         start = {r: self.kin[r].fk(q_now[r]) for r in robots}
         stages = self._laid_down(X_CT)
-        pre, arrival = self._backed_off(X_CT), bars_as_carried(self._backed_off(stages[0]), start)  # `_arrival`
-        travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm)])
+        approach = self._backed_off(stages[0])    # `_arrival`
+        pre, arrival = self._backed_off(X_CT), bars_as_carried(approach, start)
+        travel_z = max([start[r][2, 3] for r in robots] + [self.travel_z_m(robots, grips, X_CT, nodes_2d_mm, approach)])
         high_a, high_b = {}, {}
         for r in robots:
             high_a[r] = start[r].copy()

@@ -50,7 +50,7 @@ from pipeline.cell.form import PlyForm
 from pipeline.cell.laydown import laydown
 from pipeline.cell.model import Cell, TableSpec
 from pipeline.cell.mold import Mold
-from pipeline.cell.motion import at_carry_spacing, bars_as_carried, carry_spacing_mm, hang_m
+from pipeline.cell.motion import at_carry_spacing, bars_as_carried, carry_spacing_mm, hang_m, spacing_shift
 from pipeline.geometry.pose import apply, pose, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
@@ -131,11 +131,7 @@ def _at_spacing(groups: list[np.ndarray], centres: np.ndarray, spacing_m: Option
     unchanged for one group or None."""
     if spacing_m is None or len(groups) != 2:
         return groups
-    d = centres[1] - centres[0]
-    distance = float(np.linalg.norm(d))
-    if distance < 1e-9:
-        return groups
-    shift = 0.5 * (distance - spacing_m) * d / distance
+    shift = spacing_shift(centres[0], centres[1], spacing_m)
     return [groups[0] + shift, groups[1] - shift]
 
 
