@@ -264,7 +264,7 @@ def test_a_team_layout_expected_off_its_place_goes_behind_a_spare_that_is_not(ce
 
 
 def test_plies_assigned_side_by_side_get_what_they_get_one_by_one(cell):
-    # each worker thread has robot models of its own and the cloth's meshes are shared read-only:
+    # each worker thread has robot models of its own, and the meshes the cloth keeps are copied out:
     # a team ply, an L, a strip and a sheet give the same assignment either way
     plies = make_plies([rectangle(1400, 1800), l_shape(1300, 1500, 550, 600, centre=(-100, 1100)),
                         rectangle(240, 1200, centre=(0.0, 3000.0)),
