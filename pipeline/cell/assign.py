@@ -37,7 +37,8 @@ For each ply:
    infeasible. A team's layouts that do not tear (its rims along the mold axis, id
    ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all kept, the one of least
    `Rehearsal.cost` first (the rims along the axis unless the other is better by
-   `LAYOUT_MARGIN`; a layout that leaves a flap unheld which folds when laid, `folds`, only
+   `LAYOUT_MARGIN`, or one within that margin whose unheld flap is shorter by more than a
+   bending length; a layout that leaves a flap unheld which folds when laid, `folds`, only
    when every other one does too, and then the one of the shortest flap), so that the plan can
    take the one whose robots keep their clearance; a ply whose every option (but a spare) leaves
    such a flap is a warning (`fold_warnings`). A fold the coarse cloth predicts ranks a layout
@@ -161,17 +162,25 @@ def has_second_bar(option: Option) -> bool:
 
 def ranked(options: list[Option], folding: Callable[[Option], bool],
            overhanging: Callable[[Option], bool] = lambda option: False,
-           straining: Callable[[Option], bool] = lambda option: False) -> list[Option]:
+           straining: Callable[[Option], bool] = lambda option: False,
+           shorter_flap_mm: float = math.inf) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
     one folds, the one of the shortest unheld flap; where a robot's second bar keeps a layout's flap
     within the size rule's overhang, the layouts not ``overhanging`` it only (the second bar is there
     for the flap the others leave); of those, the ones not ``straining`` the ply (`strains`), where
-    any is not; then the best of the group's other layouts by the same rule, and so on (the plan
-    takes a later layout where the earlier ones are unsafe)."""
+    any is not; and where layouts whose cost is within `LAYOUT_MARGIN` of that one's leave an unheld
+    flap shorter than its by more than ``shorter_flap_mm`` (`rehearsed`: a bending length), the one
+    of those with the shortest flap (the coarse cloth does not foresee a flap's fold: of two layouts
+    it cannot tell apart, the one that leaves less unheld); then the best of the group's other
+    layouts by the same rule, and so on (the plan takes a later layout where the earlier ones are
+    unsafe)."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
+
+    def flap(option: Option) -> float:
+        return option.unheld_flap_mm or 0.0
 
     def best_of(group: list[Option]) -> Option:
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
@@ -185,7 +194,9 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
-        return best
+        shorter = [o for o in choice if abs(cost(o) - cost(best)) <= LAYOUT_MARGIN
+                   and flap(o) < flap(best) - shorter_flap_mm]
+        return min(shorter, key=flap) if shorter else best   # min keeps the earliest of equal flaps
 
     groups: dict[tuple, list[Option]] = {}
     for option in options:
@@ -245,7 +256,7 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     figures and ranks last. Without ``rehearse``: every option kept, ranked by their flaps alone."""
     def rank(options: list[Option]) -> list[Option]:
         return ranked(options, lambda option: folds(option, material, cell), lambda option: overhangs(option, material, cell),
-                      lambda option: strains(option, material))
+                      lambda option: strains(option, material), rules.bending_length_mm(material))
 
     if rehearse is None:
         return rank(options), []

@@ -219,6 +219,34 @@ def test_the_layouts_after_the_best_follow_by_the_same_rule():
     assert [o.id for o in order] == ["across", "third", "along"]
 
 
+def test_of_layouts_the_rehearsal_cannot_tell_apart_the_one_leaving_less_unheld_goes_first():
+    # the coarse cloth does not foresee a flap's fold: within LAYOUT_MARGIN of the preferred layout's
+    # cost, one whose unheld flap is shorter by more than a bending length goes first
+    from types import SimpleNamespace
+
+    from pipeline.cell.assign import LAYOUT_MARGIN, ranked
+
+    def option(name, flap, mean):
+        return SimpleNamespace(id=name, robots=["rob1", "rob2"], unheld_flap_mm=flap, grips=[],
+                               rehearsal=figures(mean=mean))
+
+    c = bending_length_mm(NCF)
+    def order(*options):
+        return [o.id for o in ranked(list(options), folding=lambda o: False, shorter_flap_mm=c)]
+
+    assert order(option("along", 2 * c, 1.0), option("second", 0.4 * c, 1.0)) == ["second", "along"]
+    assert order(option("along", 2 * c, 1.0), option("second", 1.2 * c, 1.0)) == ["along", "second"]   # within c
+    near = 1.0 + 0.9 * LAYOUT_MARGIN        # the cost counts the mean error one for one: within the margin
+    assert order(option("along", 2 * c, 1.0), option("second", 0.4 * c, near)) == ["second", "along"]
+    assert order(option("along", 2 * c, 1.0), option("second", 0.4 * c, 1.0 + 2 * LAYOUT_MARGIN)) == ["along", "second"]
+    # the shortest of those, and of equal flaps the earlier
+    assert order(option("along", 3 * c, 1.0), option("across", c, 1.0), option("second", 0.5 * c, 1.0),
+                 option("third", 0.5 * c, 1.0)) == ["second", "third", "across", "along"]
+    # without the margin (the default) the preference stands
+    assert [o.id for o in ranked([option("along", 2 * c, 1.0), option("second", 0.4 * c, 1.0)],
+                                 folding=lambda o: False)] == ["along", "second"]
+
+
 def test_a_layout_that_strains_its_ply_goes_behind_one_that_does_not():
     # the rims along the axis first, unless the rehearsal stretches the ply beyond STRAIN_SHARE of
     # what its material holds and the rims across do not (the coarse cloth's strain runs low)
