@@ -185,7 +185,7 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
     def best_of(group: list[Option]) -> Option:
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
         # cost, whose folds flip with a small move of a bar)
-        choice = [o for o in group if not folding(o)] or [min(group, key=lambda o: o.unheld_flap_mm)]
+        choice = [o for o in group if not folding(o)] or [min(group, key=flap)]
         within = [o for o in choice if not overhanging(o)]
         if any(has_second_bar(o) for o in within):
             choice = within

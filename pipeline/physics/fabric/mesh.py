@@ -144,8 +144,8 @@ def _without_ears(pts: np.ndarray, tri: np.ndarray, least_area: float) -> tuple[
             centre = pts[[c, a, d, b]].mean(axis=0)
             fan = np.array([[e, c, a], [e, a, d], [e, d, b], [e, b, c]])
             grown = np.vstack([pts, centre])
-            signs = np.sign(signed_areas(grown, fan))
-            if abs(signs.sum()) == 4 and (triangle_areas(grown, fan) > least_area).all():
+            areas = signed_areas(grown, fan)
+            if abs(np.sign(areas).sum()) == 4 and (np.abs(areas) > least_area).all():
                 pts = grown
                 tri[t], tri[u] = fan[:2]
                 tri = np.vstack([tri, fan[2:]])
