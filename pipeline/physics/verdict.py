@@ -44,6 +44,9 @@ def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overr
           min_robot_distance: Optional[RobotDistance] = None, clearance_mm: float = DEFAULT_CLEARANCE_MM) -> Verdict:
     """The verdict of a simulation of a cell with ``robots``.
 
+    Per ply: torn away (before anything else: its cause), lost (nothing more is judged of it),
+    slid, placed out of tolerance, fibres off, folded.
+
     Collisions: robot–robot contacts (one reason), a robot link touching a held ply other than its
     holders' grippers (one reason per ply), and the robots coming closer than ``clearance_mm`` to
     each other (``min_robot_distance``, one reason), a robot's link in the mold, the table or the
@@ -58,11 +61,11 @@ def judge(outcomes: Sequence[PlyOutcome], collisions: Iterable[Collision], overr
 
     for o in outcomes:
         error = o.placement_error_mm
+        if o.breakaway:   # the cause first: a ply torn off its grippers on the carry is then often lost
+            fault("breakaway", o.name, f"tore away from its grippers (strain {o.max_strain:.1%})")
         if o.lost or error.mean > tolerances.lost_mm:
             fault("lost", o.name, f"left the form (placement error {error.mean:.0f} mm mean)")
             continue
-        if o.breakaway:
-            fault("breakaway", o.name, f"tore away from its grippers (strain {o.max_strain:.1%})")
         if o.slide_mm is not None and o.slide_mm > tolerances.slide_mm:
             fault("slid", o.name, f"moved {o.slide_mm:.0f} mm after its release (tolerance {tolerances.slide_mm:g} mm)")
         placed = o.placement_error_on_stack_mm or error   # on the plies laid under it, where known

@@ -10,7 +10,8 @@ ROBOTS = ["rob1", "rob2"]
 
 
 def _ply(name, mean=0.8, worst=1.9, **more):
-    return PlyOutcome(name=name, max_sag_mm=20.0, max_strain=0.004, breakaway=more.pop("breakaway", False),
+    return PlyOutcome(name=name, max_sag_mm=20.0, max_strain=more.pop("max_strain", 0.004),
+                      breakaway=more.pop("breakaway", False),
                       placement_error_mm=PlacementError(mean=mean, max=worst), **more)
 
 
@@ -34,6 +35,12 @@ def test_each_fault_is_a_reason_naming_the_ply(outcome, kind):
     assert verdict.status == "failed"
     assert [(r.kind, r.ply) for r in verdict.reasons] == [(kind, "A")]
     assert "FAILED" in verdict.line() and kind in verdict.line()
+
+
+def test_a_ply_torn_away_and_lost_names_both_the_tear_first():
+    verdict = judge([_ply("A", mean=275.0, worst=763.0, breakaway=True, max_strain=0.0305), _ply("B")], [], [], ROBOTS)
+    assert [(r.kind, r.ply) for r in verdict.reasons] == [("breakaway", "A"), ("lost", "A")]
+    assert "3.0%" in verdict.reasons[0].detail
 
 
 def test_folds_robot_collisions_and_overruns():
