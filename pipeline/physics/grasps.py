@@ -19,7 +19,8 @@ its mechanics, without robots:
    robots carry it at above the drop (a team's bars at the angle they picked at, each at its drop
    roll, `pipeline.cell.motion.bars_as_carried`; its carry spacing between the bars' inner edges,
    `pipeline.cell.motion.at_carry_spacing`); a team's second bar on the line between the two bars,
-   as the simulation holds it;
+   as the simulation holds it, with the strip beside its bar where that is narrower than this
+   cloth's particle spacing (`pipeline.physics.plies.second_bar_footprint`);
 4. lowered at `LOWER_M_S` to `APPROACH_M` above where the drop begins (the carry coming down to
    the drop approach pose), then in `DESCENT_S` one bar straight onto its place (a deformable bar
    bending onto the form on the way, as in the simulation) and so a team, or, in a cell with
@@ -55,7 +56,7 @@ from pipeline.geometry.pose import apply, pose, pose_m_from_mm
 from pipeline.physics import laid
 from pipeline.physics.colliders import PlaneBox, mold_collider
 from pipeline.physics.fabric import Cloth, FabricMaterial, under_footprint
-from pipeline.physics.plies import on_the_line
+from pipeline.physics.plies import on_the_line, second_bar_footprint
 
 
 @dataclass(frozen=True)
@@ -225,8 +226,11 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     surface = collider.surface
     goal = surface.points(surface.st(goal), 0.5 * material.thickness_m)
     keys = [f"bar{k}" for k in range(len(bars))]
+    # a second bar carries the strip beside its bar where this cloth has no room to bend it, as in the simulation
+    held = [bar if bar.second is None else replace(bar, second=second_bar_footprint(
+        bar.grip_point_2d, bar.grip_axis_2d, bar.width_mm, bar.second, cloth.resolution_mm)) for bar in bars]
     pins = [cloth.grasp(key, np.eye(4), bar.grip_point_2d, bar.grip_axis_2d, bar.length_mm, bar.width_mm,
-                        bar.footprints[1:]) for key, bar in zip(keys, bars)]
+                        bar.footprints[1:]) for key, bar in zip(keys, held)]
     spacing_m = None if carry_spacing_mm is None else carry_spacing_mm / 1000.0
     sag, strains, loads = 0.0, [], []
 
@@ -258,7 +262,7 @@ def rehearse(nodes_2d_mm: np.ndarray, triangles: np.ndarray, goal_C_mm: np.ndarr
     # the grip points on the table, m, at the fabric's mid-thickness (as the cloth was laid)
     picked = np.array([X_CF[:3, :3] @ np.array([*bar.grip_point_2d, 0.0]) / 1000.0 + p_CF for bar in bars])
     dropped = np.array([bar.drop_C_mm for bar in bars], float) / 1000.0
-    carried_bars, lift_m, carry_m = _as_carried(bars, picked, dropped, spacing_m)
+    carried_bars, lift_m, carry_m = _as_carried(held, picked, dropped, spacing_m)
     lifted = _at_spacing([p + up for p in on_table], picked, lift_m)
     move(on_table, lifted, LIFT_S, "transport")
     move(lifted, lifted, HANG_S, "transport")

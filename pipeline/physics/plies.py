@@ -41,6 +41,28 @@ where a flap meets the form (measured on issue 12's corpus: 6.2 % for 16 ms, 0.1
 side). The coarse rehearsal counts them alike (`pipeline.physics.grasps._sustained`)."""
 
 
+def second_bar_footprint(main_centre, axis, main_width_mm: float, second: tuple, resolution_mm: float) -> tuple:
+    """The footprint (centre (2,), length mm, width mm; flat) whose particles a robot's second bar
+    (``second``: its own footprint) carries: its own, widened across the strip of fabric between it
+    and its robot's bar (centre ``main_centre``, ``main_width_mm`` wide, both along ``axis``) where
+    that strip is narrower than the cloth's particle spacing ``resolution_mm``. The cloth has at most
+    one row of particles in so narrow a strip, held by a bar on either side, and no room to bend it:
+    where a team's bars roll to their drop roll while the second bar keeps to the line between them
+    (`on_the_line`), that row was stretched to 3 % on one edge over a carry and tore a heavy NCF
+    away (s10027's Ply.1 on a convex tool: 30 mm between the bars, 60 mm particles), where the
+    fabric, whose bending length is longer than the strip, would bridge it. Carried by the second
+    bar, the strip turns at its bar's edge, where the edges across the turn join pins on both sides
+    and shorten rather than stretch (0.28 % over the same carry)."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    n = np.array([-a[1], a[0]])
+    centre, length, width = np.asarray(second[0], float), float(second[1]), float(second[2])
+    d = float((centre - np.asarray(main_centre, float)) @ n)
+    gap = abs(d) - 0.5 * (main_width_mm + width) - 1e-3    # the bar's own edge particles stay with it
+    if gap <= 0.0 or gap >= resolution_mm:
+        return tuple(second)
+    return tuple(centre - np.sign(d) * 0.5 * gap * n), length, width + gap
+
+
 def on_the_line(held: np.ndarray, main: np.ndarray, other: np.ndarray, R_main: np.ndarray, R_other: np.ndarray,
                 flat: list[np.ndarray], axis_2d, widths_mm: list[float]) -> np.ndarray:
     """A team's second bar's pins ``held`` (k, 3) m moved onto the straight line between the inner
@@ -49,15 +71,22 @@ def on_the_line(held: np.ndarray, main: np.ndarray, other: np.ndarray, R_main: n
     tilt), the second bar's width along the line, as far along it as the flat ply has it, the slack
     of the two hammocks beside it shared in proportion to their flat lengths; along its own axis (the
     TCP's x) as carried. ``flat``: the flat centres (2,) mm of the robot's bar's pins, the second
-    bar's and the other bar's; ``axis_2d``: the bars' flat axis; ``widths_mm``: the three bars' widths.
+    bar's and the other bar's; ``axis_2d``: the bars' flat axis; ``widths_mm``: the three bars' widths
+    (the second bar's as it holds the cloth, `second_bar_footprint`). The gaps between the edges are
+    taken from the pins' centres, and may come out below 0 (the pins of a bar and of a second bar
+    beside it lie closer than half their widths): the line keeps the pins as far apart as they lay,
+    where a gap clipped at 0 pushed them apart (25 % strain on a heavy NCF rolled 16°).
     (`pipeline.physics.plies.PlyState._second_bar_targets`; the rehearsal carries it so too.)"""
     axis = np.asarray(axis_2d, float)
     across = np.array([-axis[1], axis[0]]) / np.linalg.norm(axis)
     position = [float(np.asarray(f, float) @ across) for f in flat]
     sign = 1.0 if position[2] >= position[0] else -1.0
     half = [0.5 * w for w in widths_mm]
-    gaps = [max(sign * (position[1] - position[0]) - half[0] - half[1], 0.0) / 1000.0,
-            max(sign * (position[2] - position[1]) - half[1] - half[2], 0.0) / 1000.0]
+    # the flat gaps between the bars' edges, from their pins' centres (a gap under a particle spacing
+    # can come out below 0: the pins lie closer than their footprints; the line keeps them as they lay)
+    gaps = [(sign * (position[1] - position[0]) - half[0] - half[1]) / 1000.0,
+            (sign * (position[2] - position[1]) - half[1] - half[2]) / 1000.0]
+    shares = [max(g, 0.0) for g in gaps]
     bar = R_main[:, 0]
     across_bar = np.eye(3) - np.outer(bar, bar)     # the plane across the bar: where the hammocks hang
     towards = other - main
@@ -70,7 +99,7 @@ def on_the_line(held: np.ndarray, main: np.ndarray, other: np.ndarray, R_main: n
     length = float(np.linalg.norm(line))
     w = line / max(length, 1e-12)
     slack = sum(gaps) + 2.0 * half[1] / 1000.0 - length
-    first = gaps[0] - slack * gaps[0] / max(sum(gaps), 1e-12)
+    first = gaps[0] - slack * shares[0] / max(sum(shares), 1e-12)
     now = held.mean(axis=0)
     centre = main + edges[0] + (first + half[1] / 1000.0) * w + ((now - main) @ bar) * bar
     # its width along the line: turned about its own axis (the TCP's x) from the TCP's y
@@ -127,6 +156,7 @@ class PlyState:
     second_pins: dict[str, np.ndarray] = field(default_factory=dict)  # robot → which of its pins its second bar holds
     second_goals: dict[str, np.ndarray] = field(default_factory=dict)  # robot → their places on the form (k, 3) m
     _second_shift: dict[str, np.ndarray] = field(default_factory=dict)  # robot → `second_bar_shift`
+    _second_width_mm: dict[str, float] = field(default_factory=dict)  # robot → its `second_bar_footprint`'s width
     _drop_pose: dict[str, np.ndarray] = field(default_factory=dict)  # robot → its TCP (4, 4) at the release
 
     def grasp(self, robot: str, X_CT: np.ndarray, release: Optional[Event], stack: LaidStack) -> None:
@@ -136,7 +166,9 @@ class PlyState:
         form then)."""
         grip, gripper, second, _ = self.grips[robot]
         axis = grip.grip_axis_2d or [1.0, 0.0]
-        more = () if second is None else [(grip.second_bar.grip_point_2d, second.length_mm, second.width_mm)]
+        more = () if second is None else [second_bar_footprint(
+            grip.grip_point_2d, axis, gripper.width_mm, (grip.second_bar.grip_point_2d, second.length_mm,
+                                                         second.width_mm), self.cloth.resolution_mm)]
         idx = self.cloth.grasp(robot, X_CT, grip.grip_point_2d, axis, gripper.length_mm, gripper.width_mm, more)
         self.pins_T[robot] = (self.cloth.x[idx] - X_CT[:3, 3]) @ X_CT[:3, :3]
         self.held_by.add(robot)
@@ -147,9 +179,10 @@ class PlyState:
             goal, _ = stack.project(self.goal_C_m[idx], self.material.thickness_m)
             self.conform[robot] = (release.time_s - release.descend_s, release.time_s, goal)
         if second is not None:
-            on_second = under_footprint(self.cloth.uv_mm[idx], grip.second_bar.grip_point_2d, axis,
-                                        second.length_mm, second.width_mm)
+            centre, length, width = more[0]
+            on_second = under_footprint(self.cloth.uv_mm[idx], centre, axis, length, width)
             self.second_pins[robot] = on_second
+            self._second_width_mm[robot] = width
             if release is not None:
                 self.second_goals[robot], _ = stack.project(self.goal_C_m[idx[on_second]], self.material.thickness_m)
 
@@ -194,8 +227,7 @@ class PlyState:
         on_second = self.second_pins[robot]
         flat = [uv[grips[robot][~on_second]].mean(axis=0), uv[grips[robot][on_second]].mean(axis=0),
                 uv[grips[partner]].mean(axis=0)]
-        widths = [self.grips[robot].gripper.width_mm, self.grips[robot].second.width_mm,
-                  self.grips[partner].gripper.width_mm]
+        widths = [self.grips[robot].gripper.width_mm, self._second_width_mm[robot], self.grips[partner].gripper.width_mm]
         return on_the_line(held, main, other, X_CT[robot][:3, :3], X_CT[partner][:3, :3], flat,
                            self.grips[robot].grip.grip_axis_2d or (1.0, 0.0), widths)
 

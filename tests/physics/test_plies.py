@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.geometry.pose import pose
 from pipeline.physics.fabric import Cloth, FabricMaterial
-from pipeline.physics.plies import HELD_S, Held, PlyState
+from pipeline.physics.plies import HELD_S, Held, PlyState, second_bar_footprint
 
 FRAME_S = 1.0 / 60.0
 
@@ -143,3 +143,59 @@ def test_a_team_s_second_bar_keeps_to_the_line_between_the_bars_where_held_rigid
         if on_the_line:
             assert np.linalg.norm(state.second_bar_shift("rob1")) > 0.01   # it moved on its stroke
     assert strains[False] > 0.03 and strains[True] < 0.01
+
+
+
+def _team_with_second_bar(main_v_mm: float, second_v_mm: float, rolled_deg: float = 0.0, steps: int = 0):
+    """A 1.0 × 0.8 m heavy NCF (rows of particles every 60 mm across) on the 60 mm cloth: rob1's
+    120 mm bar along its rim at ``main_v_mm`` across, its second bar at ``second_v_mm``, rob2's bar at
+    740 mm; the TCPs then roll ``rolled_deg`` about their bars (opposite ways, as above a curved
+    tool), rob1's 4 mm closer, for ``steps`` frames. The `PlyState` and its cloth's largest strain."""
+    def rolled(p, degrees):
+        return pose(p, Rotation.from_euler("x", degrees, degrees=True).as_matrix())
+
+    bar = SimpleNamespace(length_mm=1000.0, width_mm=120.0, holding_force_N=300.0)
+    rims = {"rob1": ([500.0, main_v_mm], [500.0, second_v_mm]), "rob2": ([500.0, 740.0], None)}
+    X = {"rob1": rolled([0.5, main_v_mm / 1000.0 + 0.004, 1.0], rolled_deg), "rob2": rolled([0.5, 0.74, 1.0], -rolled_deg)}
+    u, v = np.meshgrid(np.linspace(0, 1000, 11), np.linspace(0, 800, 9), indexing="ij")
+    uv = np.column_stack([u.ravel(), v.ravel()])
+    cloth = Cloth(uv, Delaunay(uv).simplices, FabricMaterial(0.6, 1.27e-3, 0.0006, 0.03), resolution_mm=60.0,
+                  damping_per_s=3.0)
+    cloth.lay_flat(np.eye(3), [0.0, 0.0, 1.0])
+    grips = {r: Held(SimpleNamespace(grip_point_2d=c, grip_axis_2d=[1.0, 0.0],
+                                     second_bar=None if s is None else SimpleNamespace(grip_point_2d=s)),
+                     bar, None if s is None else bar, 300.0) for r, (c, s) in rims.items()}
+    state = PlyState("P1", 0, cloth, SimpleNamespace(max_strain=0.03, thickness_m=0.0006), grips,
+                     np.zeros((cloth.n_particles, 3)), None, uv, np.eye(4), np.zeros((len(uv), 3)), 0.0, 100.0)
+    for robot, (centre, _) in rims.items():
+        state.grasp(robot, pose([centre[0] / 1000.0, centre[1] / 1000.0, 1.0]), None, None)
+    strain = 0.0
+    for _ in range(steps):
+        state.drive(0.0, lambda robot, t: X[robot])
+        cloth.step(1.0 / 60.0)
+        strain = max(strain, cloth.max_strain())
+    return state, strain
+
+
+@pytest.mark.parametrize("second_v_mm, carried", [(200.0, True), (250.0, False)])
+def test_a_strip_narrower_than_the_cloth_between_a_second_bar_and_its_bar_is_carried_by_the_second_bar(
+        second_v_mm, carried):
+    # the bar over -10–110 mm across, its second bar 30 mm beyond it or 80 mm: only a strip narrower
+    # than the 60 mm spacing goes with the second bar (the cloth has a row of particles in either)
+    state, _ = _team_with_second_bar(50.0, second_v_mm)
+    cloth = state.cloth
+    held = cloth.grips["rob1"]
+    strip = np.flatnonzero((cloth.uv_mm[:, 1] > 110.0) & (cloth.uv_mm[:, 1] < second_v_mm - 60.0))
+    assert strip.size > 0
+    assert np.isin(strip, held[state.second_pins["rob1"]]).all() == carried
+    assert np.isin(strip, held).any() == carried
+    assert second_bar_footprint([500.0, 50.0], [1.0, 0.0], 120.0, ((500.0, second_v_mm), 1000.0, 120.0), 60.0)[2] \
+        == pytest.approx(150.0 if carried else 120.0, abs=0.01)
+
+
+def test_a_second_bar_on_the_line_keeps_its_pins_as_they_lay_where_they_lie_closer_than_its_footprint():
+    # the bar over -40–80 mm across (its pins' rows at 0 and 70 mm), its second bar 30 mm beyond it
+    # carrying the strip (rows at 130 and 190 mm): their pins' centres lie 10 mm nearer each other than
+    # half their widths; rolled 16°, the line must not push them apart by that
+    _, strain = _team_with_second_bar(20.0, 170.0, rolled_deg=16.0, steps=120)
+    assert strain < 0.01
