@@ -111,64 +111,32 @@ def test_a_torn_ply_leaves_the_grippers_that_tore_it(strain, loads, kept):
     assert cloth.self_contact == (not kept)      # a ply nobody holds keeps its flaps off its own layer
 
 
-def test_a_team_s_second_bar_keeps_to_the_line_between_the_bars_where_held_rigidly_it_would_tear_the_ply():
-    # a 1.4 m wide ply: rob1's bar at one rim, its second bar 0.5 m in, rob2's bar at the other rim;
-    # both TCPs then tilt 20° about their bars, as above a concave tool, 6 mm closer than flat
-    def tilted(p, degrees):
-        return pose(p, Rotation.from_euler("x", degrees, degrees=True).as_matrix())
+def _rolled(p, degrees):
+    """A TCP pose at ``p`` (m) rolled ``degrees`` about its bar (the flat u axis)."""
+    return pose(p, Rotation.from_euler("x", degrees, degrees=True).as_matrix())
 
+
+def _team_with_second_bar(rims: dict, X: dict, across_mm: float, material: FabricMaterial, steps: int = 0,
+                          on_the_line: bool = True):
+    """A team's flat ply 1000 mm along its 120 mm bars and ``across_mm`` across them, on the 60 mm
+    cloth: ``rims`` robot → (its bar's flat centre, its second bar's or None), grasped flat at 1 m,
+    then driven to the TCP poses ``X`` for ``steps`` frames (``on_the_line`` False: the second bar
+    carried rigidly beside its TCP). The `PlyState` and the cloth's largest strain on the way."""
     bar = SimpleNamespace(length_mm=1000.0, width_mm=120.0, holding_force_N=300.0)
-    rims = {"rob1": ([500.0, 60.0], [500.0, 560.0]), "rob2": ([500.0, 1340.0], None)}
-    X = {"rob1": tilted([0.5, 0.063, 1.0], 20.0), "rob2": tilted([0.5, 1.337, 1.0], -20.0)}
-    strains = {}
-    for on_the_line in (True, False):
-        u, v = np.meshgrid(np.linspace(0, 1000, 11), np.linspace(0, 1400, 15), indexing="ij")
-        uv = np.column_stack([u.ravel(), v.ravel()])
-        cloth = Cloth(uv, Delaunay(uv).simplices, FabricMaterial(0.3, 2.7e-4, 0.0003, 0.03), resolution_mm=60.0,
-                      damping_per_s=3.0)
-        cloth.lay_flat(np.eye(3), [0.0, 0.0, 1.0])
-        grips = {r: Held(SimpleNamespace(grip_point_2d=c, grip_axis_2d=[1.0, 0.0],
-                                         second_bar=None if s is None else SimpleNamespace(grip_point_2d=s)),
-                         bar, None if s is None else bar, 300.0) for r, (c, s) in rims.items()}
-        state = PlyState("P1", 0, cloth, SimpleNamespace(max_strain=0.03, thickness_m=0.0003), grips,
-                         np.zeros((cloth.n_particles, 3)), None, uv, np.eye(4), np.zeros((len(uv), 3)), 0.0, 100.0)
-        for robot, (centre, _) in rims.items():
-            state.grasp(robot, pose([centre[0] / 1000.0, centre[1] / 1000.0, 1.0]), None, None)
-        if not on_the_line:
-            state.second_pins.clear()        # the second bar carried rigidly beside its TCP
-        for _ in range(120):
-            state.drive(0.0, lambda robot, t: X[robot])
-            cloth.step(1.0 / 60.0)
-        strains[on_the_line] = cloth.max_strain()
-        if on_the_line:
-            assert np.linalg.norm(state.second_bar_shift("rob1")) > 0.01   # it moved on its stroke
-    assert strains[False] > 0.03 and strains[True] < 0.01
-
-
-
-def _team_with_second_bar(main_v_mm: float, second_v_mm: float, rolled_deg: float = 0.0, steps: int = 0):
-    """A 1.0 × 0.8 m heavy NCF (rows of particles every 60 mm across) on the 60 mm cloth: rob1's
-    120 mm bar along its rim at ``main_v_mm`` across, its second bar at ``second_v_mm``, rob2's bar at
-    740 mm; the TCPs then roll ``rolled_deg`` about their bars (opposite ways, as above a curved
-    tool), rob1's 4 mm closer, for ``steps`` frames. The `PlyState` and its cloth's largest strain."""
-    def rolled(p, degrees):
-        return pose(p, Rotation.from_euler("x", degrees, degrees=True).as_matrix())
-
-    bar = SimpleNamespace(length_mm=1000.0, width_mm=120.0, holding_force_N=300.0)
-    rims = {"rob1": ([500.0, main_v_mm], [500.0, second_v_mm]), "rob2": ([500.0, 740.0], None)}
-    X = {"rob1": rolled([0.5, main_v_mm / 1000.0 + 0.004, 1.0], rolled_deg), "rob2": rolled([0.5, 0.74, 1.0], -rolled_deg)}
-    u, v = np.meshgrid(np.linspace(0, 1000, 11), np.linspace(0, 800, 9), indexing="ij")
+    u, v = np.meshgrid(np.linspace(0, 1000, 11), np.linspace(0, across_mm, int(round(across_mm / 100.0)) + 1),
+                       indexing="ij")
     uv = np.column_stack([u.ravel(), v.ravel()])
-    cloth = Cloth(uv, Delaunay(uv).simplices, FabricMaterial(0.6, 1.27e-3, 0.0006, 0.03), resolution_mm=60.0,
-                  damping_per_s=3.0)
+    cloth = Cloth(uv, Delaunay(uv).simplices, material, resolution_mm=60.0, damping_per_s=3.0)
     cloth.lay_flat(np.eye(3), [0.0, 0.0, 1.0])
     grips = {r: Held(SimpleNamespace(grip_point_2d=c, grip_axis_2d=[1.0, 0.0],
                                      second_bar=None if s is None else SimpleNamespace(grip_point_2d=s)),
                      bar, None if s is None else bar, 300.0) for r, (c, s) in rims.items()}
-    state = PlyState("P1", 0, cloth, SimpleNamespace(max_strain=0.03, thickness_m=0.0006), grips,
+    state = PlyState("P1", 0, cloth, SimpleNamespace(max_strain=0.03, thickness_m=material.thickness_m), grips,
                      np.zeros((cloth.n_particles, 3)), None, uv, np.eye(4), np.zeros((len(uv), 3)), 0.0, 100.0)
     for robot, (centre, _) in rims.items():
         state.grasp(robot, pose([centre[0] / 1000.0, centre[1] / 1000.0, 1.0]), None, None)
+    if not on_the_line:
+        state.second_pins.clear()
     strain = 0.0
     for _ in range(steps):
         state.drive(0.0, lambda robot, t: X[robot])
@@ -177,12 +145,38 @@ def _team_with_second_bar(main_v_mm: float, second_v_mm: float, rolled_deg: floa
     return state, strain
 
 
+def test_a_team_s_second_bar_keeps_to_the_line_between_the_bars_where_held_rigidly_it_would_tear_the_ply():
+    # a 1.4 m wide ply: rob1's bar at one rim, its second bar 0.5 m in, rob2's bar at the other rim;
+    # both TCPs then tilt 20° about their bars, as above a concave tool, 6 mm closer than flat
+    rims = {"rob1": ([500.0, 60.0], [500.0, 560.0]), "rob2": ([500.0, 1340.0], None)}
+    X = {"rob1": _rolled([0.5, 0.063, 1.0], 20.0), "rob2": _rolled([0.5, 1.337, 1.0], -20.0)}
+    strains = {}
+    for on_the_line in (True, False):
+        state, _ = _team_with_second_bar(rims, X, 1400.0, FabricMaterial(0.3, 2.7e-4, 0.0003, 0.03), 120, on_the_line)
+        strains[on_the_line] = state.cloth.max_strain()
+        if on_the_line:
+            assert np.linalg.norm(state.second_bar_shift("rob1")) > 0.01   # it moved on its stroke
+    assert strains[False] > 0.03 and strains[True] < 0.01
+
+
+HEAVY_NCF = FabricMaterial(0.6, 1.27e-3, 0.0006, 0.03)
+
+
+def _rims_beside(main_v_mm: float, second_v_mm: float, rolled_deg: float = 0.0) -> tuple[dict, dict]:
+    """A 0.8 m wide ply's rims: rob1's bar at ``main_v_mm`` across, its second bar at ``second_v_mm``,
+    rob2's bar at 740 mm; their TCPs rolled ``rolled_deg`` about their bars (opposite ways, as above a
+    curved tool), rob1's 4 mm closer."""
+    rims = {"rob1": ([500.0, main_v_mm], [500.0, second_v_mm]), "rob2": ([500.0, 740.0], None)}
+    X = {"rob1": _rolled([0.5, main_v_mm / 1000.0 + 0.004, 1.0], rolled_deg), "rob2": _rolled([0.5, 0.74, 1.0], -rolled_deg)}
+    return rims, X
+
+
 @pytest.mark.parametrize("second_v_mm, carried", [(200.0, True), (250.0, False)])
 def test_a_strip_narrower_than_the_cloth_between_a_second_bar_and_its_bar_is_carried_by_the_second_bar(
         second_v_mm, carried):
     # the bar over -10–110 mm across, its second bar 30 mm beyond it or 80 mm: only a strip narrower
     # than the 60 mm spacing goes with the second bar (the cloth has a row of particles in either)
-    state, _ = _team_with_second_bar(50.0, second_v_mm)
+    state, _ = _team_with_second_bar(*_rims_beside(50.0, second_v_mm), 800.0, HEAVY_NCF)
     cloth = state.cloth
     held = cloth.grips["rob1"]
     strip = np.flatnonzero((cloth.uv_mm[:, 1] > 110.0) & (cloth.uv_mm[:, 1] < second_v_mm - 60.0))
@@ -197,5 +191,5 @@ def test_a_second_bar_on_the_line_keeps_its_pins_as_they_lay_where_they_lie_clos
     # the bar over -40–80 mm across (its pins' rows at 0 and 70 mm), its second bar 30 mm beyond it
     # carrying the strip (rows at 130 and 190 mm): their pins' centres lie 10 mm nearer each other than
     # half their widths; rolled 16°, the line must not push them apart by that
-    _, strain = _team_with_second_bar(20.0, 170.0, rolled_deg=16.0, steps=120)
+    _, strain = _team_with_second_bar(*_rims_beside(20.0, 170.0, rolled_deg=16.0), 800.0, HEAVY_NCF, steps=120)
     assert strain < 0.01
