@@ -37,7 +37,8 @@ For each ply:
    infeasible. A team's layouts that do not tear (its rims along the mold axis, id
    ``rob1+rob2``, and across it, ``rob1+rob2:across``) are all kept, the one of least
    `Rehearsal.cost` first (the rims along the axis unless the other is better by
-   `LAYOUT_MARGIN`, or one within that margin whose unheld flap is shorter by more than a
+   `LAYOUT_MARGIN`, or one within that margin whose ply hangs less deep by more than the drop's
+   approach distance, or whose unheld flap is shorter by more than a
    bending length; a layout that leaves a flap unheld which folds when laid, `folds`, only
    when every other one does too, and then the one of the shortest flap), so that the plan can
    take the one whose robots keep their clearance; a ply whose every option (but a spare) leaves
@@ -163,17 +164,21 @@ def has_second_bar(option: Option) -> bool:
 def ranked(options: list[Option], folding: Callable[[Option], bool],
            overhanging: Callable[[Option], bool] = lambda option: False,
            straining: Callable[[Option], bool] = lambda option: False,
-           shorter_flap_mm: float = math.inf) -> list[Option]:
+           shorter_flap_mm: float = math.inf, shallower_mm: float = math.inf) -> list[Option]:
     """The options grouped by their robots (in the order the groups first appear), each group's best
     layout first: of its layouts not ``folding`` (by its unheld flap, `folds`), the one of least
     `Rehearsal.cost`, an earlier one unless a later one is cheaper by `LAYOUT_MARGIN`; when every
     one folds, the one of the shortest unheld flap; where a robot's second bar keeps a layout's flap
     within the size rule's overhang, the layouts not ``overhanging`` it only (the second bar is there
     for the flap the others leave); of those, the ones not ``straining`` the ply (`strains`), where
-    any is not; and where layouts whose cost is within `LAYOUT_MARGIN` of that one's leave an unheld
-    flap shorter than its by more than ``shorter_flap_mm`` (`rehearsed`: a bending length), the one
-    of those with the shortest flap (the coarse cloth does not foresee a flap's fold: of two layouts
-    it cannot tell apart, the one that leaves less unheld); then the best of the group's other
+    any is not; where layouts whose cost is within `LAYOUT_MARGIN` of that one's hang their ply
+    less deep (`Rehearsal.sag_mm`) by more than ``shallower_mm`` (`rehearsed`: the drop's approach
+    distance), the shallowest of those (the coarse cloth does not foresee the folds of a ply that
+    hangs deep: more of it reaches the form before its bars begin their drop); and where layouts
+    within that margin of the one so chosen, hanging no deeper than it by more than
+    ``shallower_mm``, leave an unheld flap shorter than its by more than ``shorter_flap_mm``
+    (`rehearsed`: a bending length), the one of those with the shortest flap (nor does it foresee a
+    flap's fold: of two layouts it cannot tell apart, the one that leaves less unheld); then the best of the group's other
     layouts by the same rule, and so on (the plan takes a later layout where the earlier ones are
     unsafe)."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
@@ -181,6 +186,9 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
 
     def flap(option: Option) -> float:
         return option.unheld_flap_mm or 0.0
+
+    def sag(option: Option) -> float:
+        return option.rehearsal.sag_mm if option.rehearsal is not None else math.inf
 
     def best_of(group: list[Option]) -> Option:
         # every layout folds: the one of the shortest flap, which folds least (not the coarse cloth's
@@ -194,8 +202,12 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
         for option in choice[1:]:
             if cost(option) < cost(best) - LAYOUT_MARGIN:
                 best = option
+        shallower = [o for o in choice if abs(cost(o) - cost(best)) <= LAYOUT_MARGIN
+                     and sag(o) < sag(best) - shallower_mm]
+        if shallower:
+            best = min(shallower, key=sag)   # min keeps the earliest of equal sags
         shorter = [o for o in choice if abs(cost(o) - cost(best)) <= LAYOUT_MARGIN
-                   and flap(o) < flap(best) - shorter_flap_mm]
+                   and sag(o) <= sag(best) + shallower_mm and flap(o) < flap(best) - shorter_flap_mm]
         return min(shorter, key=flap) if shorter else best   # min keeps the earliest of equal flaps
 
     groups: dict[tuple, list[Option]] = {}
@@ -256,7 +268,8 @@ def rehearsed(options: list[Option], rehearse: Optional[Rehearse], form: PlyForm
     figures and ranks last. Without ``rehearse``: every option kept, ranked by their flaps alone."""
     def rank(options: list[Option]) -> list[Option]:
         return ranked(options, lambda option: folds(option, material, cell), lambda option: overhangs(option, material, cell),
-                      lambda option: strains(option, material), rules.bending_length_mm(material))
+                      lambda option: strains(option, material), rules.bending_length_mm(material),
+                      cell.spec.approach_mm)
 
     if rehearse is None:
         return rank(options), []

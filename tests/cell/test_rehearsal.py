@@ -247,6 +247,38 @@ def test_of_layouts_the_rehearsal_cannot_tell_apart_the_one_leaving_less_unheld_
                                  folding=lambda o: False)] == ["along", "second"]
 
 
+def test_of_layouts_the_rehearsal_cannot_tell_apart_the_one_whose_ply_hangs_less_deep_goes_first():
+    # the coarse cloth does not foresee the folds of a ply that hangs deep: within LAYOUT_MARGIN of the
+    # preferred layout's cost, one hanging less deep by more than the drop's approach goes first, and
+    # the shorter-flap rule then keeps to the layouts hanging no deeper than that by the approach
+    # (s9044's Ply_P004: its rims across the axis hung 517 mm and folded, its rims along with a second bar
+    # 170 mm, laid within 0.5 mm)
+    from types import SimpleNamespace
+
+    from pipeline.cell.assign import LAYOUT_MARGIN, ranked
+
+    def option(name, sag, flap=50.0, mean=1.0):
+        return SimpleNamespace(id=name, robots=["rob1", "rob2"], unheld_flap_mm=flap, grips=[],
+                               rehearsal=figures(mean=mean, sag=sag))
+
+    def order(*options, approach=100.0):
+        return [o.id for o in ranked(list(options), folding=lambda o: False, shorter_flap_mm=40.0,
+                                     shallower_mm=approach)]
+
+    assert order(option("across", 517.0), option("second", 170.0)) == ["second", "across"]
+    assert order(option("across", 250.0), option("second", 170.0)) == ["across", "second"]   # within the approach
+    assert order(option("across", 517.0), option("second", 170.0, mean=1.0 + 2 * LAYOUT_MARGIN)) == ["across", "second"]
+    # the shallowest of those; then a shorter flap only among layouts hanging no deeper by the approach
+    assert order(option("along", 600.0), option("across", 300.0), option("second", 150.0)) == ["second", "across", "along"]
+    assert order(option("along", 500.0, flap=150.0), option("second", 150.0, flap=150.0),
+                 option("across", 400.0, flap=20.0)) == ["second", "across", "along"]
+    assert order(option("along", 500.0, flap=150.0), option("second", 150.0, flap=150.0),
+                 option("across", 200.0, flap=20.0)) == ["across", "second", "along"]
+    # without the approach (the default) the preference stands
+    assert [o.id for o in ranked([option("across", 517.0), option("second", 170.0)], folding=lambda o: False)] \
+        == ["across", "second"]
+
+
 def test_a_layout_that_strains_its_ply_goes_behind_one_that_does_not():
     # the rims along the axis first, unless the rehearsal stretches the ply beyond STRAIN_SHARE of
     # what its material holds and the rims across do not (the coarse cloth's strain runs low)
