@@ -178,9 +178,9 @@ def ranked(options: list[Option], folding: Callable[[Option], bool],
     within that margin of the one so chosen, hanging no deeper than it by more than
     ``shallower_mm``, leave an unheld flap shorter than its by more than ``shorter_flap_mm``
     (`rehearsed`: a bending length), the one of those with the shortest flap (nor does it foresee a
-    flap's fold: of two layouts it cannot tell apart, the one that leaves less unheld); then the best of the group's other
-    layouts by the same rule, and so on (the plan takes a later layout where the earlier ones are
-    unsafe)."""
+    flap's fold: of two layouts it cannot tell apart, the one that leaves less unheld); then the best
+    of the group's other layouts by the same rule, and so on (the plan takes a later layout where the
+    earlier ones are unsafe)."""
     def cost(option: Option) -> float:   # one the cloth could not rehearse ranks last
         return option.rehearsal.cost if option.rehearsal is not None else math.inf
 

@@ -227,7 +227,8 @@ class PlyState:
         on_second = self.second_pins[robot]
         flat = [uv[grips[robot][~on_second]].mean(axis=0), uv[grips[robot][on_second]].mean(axis=0),
                 uv[grips[partner]].mean(axis=0)]
-        widths = [self.grips[robot].gripper.width_mm, self._second_width_mm[robot], self.grips[partner].gripper.width_mm]
+        widths = [self.grips[robot].gripper.width_mm, self._second_width_mm[robot],
+                  self.grips[partner].gripper.width_mm]
         return on_the_line(held, main, other, X_CT[robot][:3, :3], X_CT[partner][:3, :3], flat,
                            self.grips[robot].grip.grip_axis_2d or (1.0, 0.0), widths)
 
@@ -239,6 +240,7 @@ class PlyState:
         self.held_by.discard(robot)
         self.second_pins.pop(robot, None)
         self._second_shift.pop(robot, None)
+        self._second_width_mm.pop(robot, None)
         if not self.held_by:   # free, its flaps keep off the layer they lie on (no pins for it to fight)
             self.cloth.contact_itself(True)
             self.phase = "settling"

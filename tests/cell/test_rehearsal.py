@@ -269,7 +269,8 @@ def test_of_layouts_the_rehearsal_cannot_tell_apart_the_one_whose_ply_hangs_less
     assert order(option("across", 250.0), option("second", 170.0)) == ["across", "second"]   # within the approach
     assert order(option("across", 517.0), option("second", 170.0, mean=1.0 + 2 * LAYOUT_MARGIN)) == ["across", "second"]
     # the shallowest of those; then a shorter flap only among layouts hanging no deeper by the approach
-    assert order(option("along", 600.0), option("across", 300.0), option("second", 150.0)) == ["second", "across", "along"]
+    assert order(option("along", 600.0), option("across", 300.0), option("second", 150.0)) \
+        == ["second", "across", "along"]
     assert order(option("along", 500.0, flap=150.0), option("second", 150.0, flap=150.0),
                  option("across", 400.0, flap=20.0)) == ["second", "across", "along"]
     assert order(option("along", 500.0, flap=150.0), option("second", 150.0, flap=150.0),

@@ -167,7 +167,8 @@ def _rims_beside(main_v_mm: float, second_v_mm: float, rolled_deg: float = 0.0) 
     rob2's bar at 740 mm; their TCPs rolled ``rolled_deg`` about their bars (opposite ways, as above a
     curved tool), rob1's 4 mm closer."""
     rims = {"rob1": ([500.0, main_v_mm], [500.0, second_v_mm]), "rob2": ([500.0, 740.0], None)}
-    X = {"rob1": _rolled([0.5, main_v_mm / 1000.0 + 0.004, 1.0], rolled_deg), "rob2": _rolled([0.5, 0.74, 1.0], -rolled_deg)}
+    X = {"rob1": _rolled([0.5, main_v_mm / 1000.0 + 0.004, 1.0], rolled_deg),
+         "rob2": _rolled([0.5, 0.74, 1.0], -rolled_deg)}
     return rims, X
 
 
