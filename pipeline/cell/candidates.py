@@ -393,9 +393,11 @@ def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs
     """A team's two grip centres moved along their rims in opposite directions towards lying
     ``least_mm`` apart, where the rims are closer: the robots' wrists sit above the grip centres,
     and two wrists reaching in from opposite rails meet when close. A bar longer than its rim
-    still covers it when its centre moves by up to half the difference, and the centre stays on
-    the ply (within 40 % of the rim from its middle): the move is as much as that allows. Whether
-    the robots then keep the clearance is for the plan's conflict measurement to say."""
+    still covers it when its centre moves by up to half the difference, and the centre stays within
+    40 % of the rim from its middle: the move is as much as that allows, either way along the rims,
+    with each moved centre on the ply or, failing that, each moved bar holding as much of it as
+    before (to 1 %: a stepped rim, whose bar's centre lies beside the material wherever it moves).
+    Whether the robots then keep the clearance is for the plan's conflict measurement to say."""
     gap = float(np.linalg.norm(centres[1] - centres[0]))
     if gap >= least_mm:
         return centres
@@ -403,10 +405,22 @@ def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs
     shift = min([need, 0.4 * rim_mm] + [0.5 * (g.length_mm - rim_mm) for g in gs])
     if shift <= 0.0:
         return centres
-    for sign in (1.0, -1.0):
-        moved = [centres[0] + sign * shift * axes[0], centres[1] - sign * shift * axes[1]]
-        if all(form.polygon.contains(shapely.Point(*c)) for c in moved):
-            return moved
+
+    def held_mm2(centre: np.ndarray, axis: np.ndarray, g: GripperSpec) -> float:
+        return footprint(centre, axis, g.length_mm, g.width_mm).intersection(form.polygon).area
+
+    def on_the_ply(moved: list[np.ndarray]) -> bool:
+        return all(form.polygon.contains(shapely.Point(*c)) for c in moved)
+
+    def holding_as_much(moved: list[np.ndarray]) -> bool:
+        before = [held_mm2(c, a, g) for c, a, g in zip(centres, axes, gs)]
+        return all(held_mm2(c, a, g) >= 0.99 * h for c, a, g, h in zip(moved, axes, gs, before))
+
+    for acceptable in (on_the_ply, holding_as_much):
+        for sign in (1.0, -1.0):
+            moved = [centres[0] + sign * shift * axes[0], centres[1] - sign * shift * axes[1]]
+            if acceptable(moved):
+                return moved
     return centres
 
 

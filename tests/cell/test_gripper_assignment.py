@@ -420,3 +420,32 @@ def test_a_team_s_bar_across_a_long_strip_of_a_light_fabric_leaves_no_more_flap_
         flaps = sorted(float(np.min(np.linalg.norm(ends - np.asarray(c), axis=1))) - 0.5 * g.width_mm
                        for c in team.centres)
         assert flaps == pytest.approx([beyond, beyond], abs=5.0), material.name
+
+
+def test_a_team_on_the_close_rims_of_a_stepped_strip_staggers_its_bars_though_a_centre_lies_beside_the_material(cell, kins):
+    """A strip 2200 mm long and 480 mm wide whose one long rim steps in by 200 mm 900 mm along it
+    (that end 480 mm wide, the rest 280 mm): the bar on the stepped rim holds the wide end's rim,
+    its centre beside the material wherever the bar may lie along it. The rims are closer than
+    ``min_team_spacing_mm``, so the bars are staggered along them (the wrists above the two
+    centres would meet), each holding as much of the ply as before."""
+    from shapely import Point
+
+    from pipeline.cell.candidates import team_candidate
+    from pipeline.cell.form import PlyForm
+    from pipeline.cell.mold import place_mold
+
+    stepped = Polygon([(0, 0), (900, 0), (900, 200), (2200, 200), (2200, 480), (0, 480)])
+    plies = make_plies([stepped], tool="plane")
+    form = PlyForm(plies.plies[0], place_mold(plies, cell.spec.mold))
+    g = cell.gripper("SV-2400")
+    team = team_candidate(form, ("rob1", "rob2"), (g, g), plies.material(plies.plies[0].material), cell,
+                          form.mold_axis_2d(), kins)
+    centres, axes = [np.asarray(c) for c in team.centres], [np.asarray(a) for a in team.axes]
+    assert not all(form.polygon.contains(Point(*c)) for c in centres)
+    gap = centres[1] - centres[0]
+    along = abs(float(gap @ axes[0]))
+    assert along > 100.0     # staggered: the shift is capped by half of how much longer the bar is than the rim
+    for c, a, unmoved in zip(centres, axes, (1.0, -1.0)):
+        held = footprint(c, a, g.length_mm, g.width_mm).intersection(form.polygon).area
+        back = footprint(c + unmoved * 0.5 * along * a * np.sign(gap @ axes[0]), a, g.length_mm, g.width_mm)
+        assert held >= 0.99 * back.intersection(form.polygon).area
