@@ -277,6 +277,24 @@ def test_a_flap_folded_over_rests_on_the_layer_under_it_not_through_it():
     assert flap[True].min() > 0.3 * d                   # with it, it lies on the layer under it
 
 
+def test_a_flap_lying_in_the_layer_under_it_when_the_self_contact_is_turned_on_is_parted_not_thrown():
+    """Folded without self-contact, the flap falls through onto the plane; turned on then (as the
+    simulation turns it on when a ply is let go), the contact parts the two layers at a collider's
+    separation speed and the flap comes to rest on the layer under it. A full push-out in one
+    substep threw it 0.28 m up, and it fell back through the layer."""
+    cloth = fold_in_half(False)
+    cloth.contact_itself(True)
+    plane = SurfaceCollider(Surface.plane((0, 0, 0), (0, 0, 1), (1, 0, 0)), (-1, 1), (-1, 1))
+    highest = 0.0
+    for _ in range(80):
+        cloth.step(1 / 40, [plane])
+        highest = max(highest, float(cloth.x[:, 2].max()))
+    d = 0.75 * 0.050
+    assert highest < 0.1                                # the fold's bend rises as the layers part, no more
+    assert cloth.x[cloth.uv_mm[:, 0] > 420, 2].min() > 0.3 * d
+    assert not cloth.diverged()
+
+
 # --------------------------------------------------------------------------- grippers & guards
 
 

@@ -67,7 +67,8 @@ Model (what `Cloth.step` integrates)
   with ``self_contact=True`` or `Cloth.contact_itself` (off by default: its cost and side effects are in
   `cloth.SELF_CONTACT_SPACINGS`; the simulation turns it on for a ply nobody holds)
   particles that are no neighbours in the flat pattern keep 0.75 mesh spacings apart (a spatial hash), so a
-  folded flap rests on the layer under it; the push-out becomes at most 0.1 m/s of outward speed (a particle found deep in
+  folded flap rests on the layer under it (a pair found closer when the contact is turned on is parted at 0.1 m/s,
+  not thrown apart in one substep); the push-out becomes at most 0.1 m/s of outward speed (a particle found deep in
   a surface, e.g. one a gripper had pressed into it, is not launched).
 - Grippers: `grasp` pins the particles under a rectangular footprint (infinite
   mass), `drive` moves them rigidly with the gripper pose (interpolated linearly

@@ -127,11 +127,14 @@ def _bucket(ix, iy, iz, n_buckets):
 
 
 @numba.njit(cache=True)
-def _self_contact(x, w, rest_xy, d, exclude2, bucket_start, bucket_entries):
+def _self_contact(x, x_prev, w, rest_xy, d, exclude2, bucket_start, bucket_entries, part_step):
     """Keep particles of the ply at least ``d`` apart where the flat pattern has them at least
     √exclude2 apart (a fold or a flap, not a neighbour): a spatial hash of cell ``d`` (buckets
     ``bucket_start`` (T + 1,), ``bucket_entries`` (p,)), each close pair pushed apart along the
-    line between them, weighted by their inverse masses."""
+    line between them, weighted by their inverse masses: by as much as they came closer this
+    substep (since ``x_prev``) and at most ``part_step`` more, so that a pair already closer than
+    ``d`` (when the contact is turned on, a flap pressed into the layer under it) is parted at a
+    collider's separation speed, not thrown apart."""
     p = x.shape[0]
     n_buckets = bucket_start.shape[0] - 1
     inv_d = 1.0 / d
@@ -173,13 +176,17 @@ def _self_contact(x, w, rest_xy, d, exclude2, bucket_start, bucket_entries):
                         if ru * ru + rv * rv < exclude2:
                             continue
                         dist = math.sqrt(dist2)
-                        corr = (d - dist) / (dist * wsum)
+                        px = x_prev[i, 0] - x_prev[j, 0]; py = x_prev[i, 1] - x_prev[j, 1]
+                        pz = x_prev[i, 2] - x_prev[j, 2]
+                        closer = math.sqrt(px * px + py * py + pz * pz) - dist
+                        corr = min(d - dist, max(closer, 0.0) + part_step) / (dist * wsum)
                         x[i, 0] += w[i] * corr * ex; x[i, 1] += w[i] * corr * ey; x[i, 2] += w[i] * corr * ez
                         x[j, 0] -= w[j] * corr * ex; x[j, 1] -= w[j] * corr * ey; x[j, 2] -= w[j] * corr * ez
 
 
 MAX_SEPARATION_M_S = 0.1
-"""A contact push-out turns into at most this much outward speed (m/s)."""
+"""A contact push-out turns into at most this much outward speed (m/s); the ply's contact with
+itself parts a pair at most this fast."""
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -235,7 +242,8 @@ def run_substeps(x, v, x_prev, w, n, h, gx, gy, gz, damp, edges, rest, alpha_e, 
                 _contact(x, x_prev, w, mu, tack, offset, kinds[c], params[c], raster,
                          raster_meta[c, 3], raster_meta[c, 4], raster_meta[c, 5], hit_count, n_hit)
         if self_d > 0.0:
-            _self_contact(x, w, rest_xy, self_d, self_exclude2, bucket_start, bucket_entries)
+            _self_contact(x, x_prev, w, rest_xy, self_d, self_exclude2, bucket_start, bucket_entries,
+                          MAX_SEPARATION_M_S * h)
         _velocities(x, x_prev, v, w, inv_h, n_hit)
 
 
