@@ -278,24 +278,28 @@ def test_a_flap_folded_over_rests_on_the_layer_under_it_not_through_it():
 
 
 def test_a_flap_lying_in_the_layer_under_it_when_the_self_contact_is_turned_on_is_parted_not_thrown():
-    """Folded without self-contact, the flap falls through onto the plane; turned on then (as the
-    simulation turns it on when a ply is let go), the contact parts the two layers at a collider's
-    separation speed and the flap comes to rest on the layer under it. A full push-out in one
-    substep threw it 0.28 m up, and it fell back through the layer."""
-    cloth = fold_in_half(False)
-    cloth.contact_itself(True)
+    """A 600 × 200 mm strip folded over at its middle onto its other half, 5 mm above it (as a flap
+    a bar pressed under the layer lies when the simulation turns the contact on, letting the ply
+    go): the contact parts the two layers at a collider's separation speed and the flap comes to
+    rest on the layer under it. Pushed the whole way apart in one substep, the flap was thrown
+    0.38 m up and fell back through the layer onto the plane."""
     plane = SurfaceCollider(Surface.plane((0, 0, 0), (0, 0, 1), (1, 0, 0)), (-1, 1), (-1, 1))
+    cloth = F.Cloth(*rectangle(600, 200), NCF, resolution_mm=50, damping_per_s=2.0)
+    cloth.lay_flat(np.eye(3), [0, 0, 1.5e-4])
+    u = cloth.uv_mm[:, 0]
+    folded = cloth.x.copy()
+    folded[u > 300, 0] = (600 - u[u > 300]) / 1000
+    folded[u > 300, 2] = 0.005
+    cloth.x = folded
+    cloth.contact_itself(True)
     highest = 0.0
     for _ in range(80):
         cloth.step(1 / 40, [plane])
         highest = max(highest, float(cloth.x[:, 2].max()))
     d = 0.75 * 0.050
-    assert highest < 0.1                                # the fold's bend rises as the layers part, no more
-    assert cloth.x[cloth.uv_mm[:, 0] > 420, 2].min() > 0.3 * d
+    assert highest < 0.15                               # the crease opens to the layers' distance, no more
+    assert cloth.x[u > 420, 2].min() > 0.3 * d
     assert not cloth.diverged()
-
-
-# --------------------------------------------------------------------------- grippers & guards
 
 
 def test_gripper_carries_its_particles_rigidly_and_holds_the_weight():
