@@ -302,6 +302,9 @@ def test_a_flap_lying_in_the_layer_under_it_when_the_self_contact_is_turned_on_i
     assert not cloth.diverged()
 
 
+# --------------------------------------------------------------------------- grippers & guards
+
+
 def test_gripper_carries_its_particles_rigidly_and_holds_the_weight():
     cloth = F.Cloth(*rectangle(400, 300), NCF, resolution_mm=50, damping_per_s=3.0)
     cloth.lay_flat(np.eye(3), [0, 0, 1.0])
