@@ -405,22 +405,14 @@ def stagger(form: PlyForm, centres: list[np.ndarray], axes: list[np.ndarray], gs
     shift = min([need, 0.4 * rim_mm] + [0.5 * (g.length_mm - rim_mm) for g in gs])
     if shift <= 0.0:
         return centres
-
-    def held_mm2(centre: np.ndarray, axis: np.ndarray, g: GripperSpec) -> float:
-        return footprint(centre, axis, g.length_mm, g.width_mm).intersection(form.polygon).area
-
-    def on_the_ply(moved: list[np.ndarray]) -> bool:
-        return all(form.polygon.contains(shapely.Point(*c)) for c in moved)
-
-    def holding_as_much(moved: list[np.ndarray]) -> bool:
-        before = [held_mm2(c, a, g) for c, a, g in zip(centres, axes, gs)]
-        return all(held_mm2(c, a, g) >= 0.99 * h for c, a, g, h in zip(moved, axes, gs, before))
-
-    for acceptable in (on_the_ply, holding_as_much):
-        for sign in (1.0, -1.0):
-            moved = [centres[0] + sign * shift * axes[0], centres[1] - sign * shift * axes[1]]
-            if acceptable(moved):
-                return moved
+    ways = [[centres[0] + sign * shift * axes[0], centres[1] - sign * shift * axes[1]] for sign in (1.0, -1.0)]
+    for moved in ways:
+        if all(form.polygon.contains(shapely.Point(*c)) for c in moved):
+            return moved
+    held = [held_on_ply(form, [(c, a, g)]).area for c, a, g in zip(centres, axes, gs)]
+    for moved in ways:
+        if all(held_on_ply(form, [(c, a, g)]).area >= 0.99 * h for c, a, g, h in zip(moved, axes, gs, held)):
+            return moved
     return centres
 
 
