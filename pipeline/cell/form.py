@@ -122,18 +122,33 @@ def footprint(center: np.ndarray, along: np.ndarray, length: float, width: float
 # --------------------------------------------------------------------------- the table
 
 
+def _table_box(table: TableSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The table top's lower and upper corners (2,) each, cell frame, mm."""
+    return (np.asarray(table.center, dtype=float) - 0.5 * np.asarray(table.size, dtype=float),
+            np.asarray(table.center, dtype=float) + 0.5 * np.asarray(table.size, dtype=float))
+
+
 def table_placement(form: PlyForm, table: TableSpec, axis_2d: np.ndarray) -> TablePlacement:
-    """The flat pattern on the table: ``axis_2d`` (2,) along cell +x, the min rectangle's centre on ``table.spot``."""
+    """The flat pattern on the table: ``axis_2d`` (2,) along cell +x, the min rectangle's centre on
+    ``table.spot``; a pattern that would reach over the table's edge there but fits on the table is
+    moved in, along x and y, just far enough to lie on it (a large ply on a spot off the table's
+    centre). One that does not fit stays on the spot: `table_fault` says how large it is."""
     angle = -np.arctan2(axis_2d[1], axis_2d[0])
     xy = np.asarray(table.spot, dtype=float) - rotation_2d(angle) @ form.rect_center
-    return TablePlacement(offset=[float(xy[0]), float(xy[1]), float(table.top_z)], angle_deg=float(np.degrees(angle)))
+    at_spot = TablePlacement(offset=[float(xy[0]), float(xy[1]), float(table.top_z)], angle_deg=float(np.degrees(angle)))
+    laid = at_spot.laid_mm(form.ply.contour_2d)[:, :2]
+    (lo, hi), low, high = _table_box(table), laid.min(axis=0), laid.max(axis=0)
+    shift = np.where(high - low <= hi - lo, np.maximum(lo - low, 0.0) + np.minimum(hi - high, 0.0), 0.0)
+    if not shift.any():
+        return at_spot
+    return TablePlacement(offset=[float(xy[0] + shift[0]), float(xy[1] + shift[1]), float(table.top_z)],
+                          angle_deg=at_spot.angle_deg)
 
 
 def table_fault(form: PlyForm, table: TableSpec, placement: TablePlacement) -> Optional[str]:
     """Why the flat pattern laid at ``placement`` does not fit on the table, or None."""
     laid = placement.laid_mm(form.ply.contour_2d)[:, :2]
-    lo = np.asarray(table.center) - 0.5 * np.asarray(table.size)
-    hi = np.asarray(table.center) + 0.5 * np.asarray(table.size)
+    lo, hi = _table_box(table)
     if (laid.min(axis=0) < lo - 1e-6).any() or (laid.max(axis=0) > hi + 1e-6).any():
         size = laid.max(axis=0) - laid.min(axis=0)
         return (

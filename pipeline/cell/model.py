@@ -87,7 +87,8 @@ class TableSpec(Spec):
     center: Vec2 = Field(description="table top centre, cell frame, mm")
     top_z: float = Field(description="height of the table top, mm")
     size: Vec2 = Field(description="[along x, along y], mm")
-    spot: Vec2 = Field(description="where each ply's minimum-rectangle centre is laid, cell frame, mm")
+    spot: Vec2 = Field(description="where each ply's minimum-rectangle centre is laid, cell frame, mm (a ply "
+                      "that would reach over the table's edge there but fits on it is moved in just far enough)")
 
 
 class MoldSpec(Spec):

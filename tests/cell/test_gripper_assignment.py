@@ -116,6 +116,31 @@ def test_table_placement_lays_the_mold_axis_along_x_centred_on_the_spot(sample, 
         assert record.table.offset[2] == cell.spec.table.top_z
 
 
+def test_a_ply_reaching_over_the_table_edge_from_the_spot_is_moved_in_where_it_fits(cell):
+    # a 2000 × 1600 mm sheet on a 2100 × 1700 mm table whose spot lies 200 mm and 100 mm off its
+    # centre: laid on the spot it would reach 150 mm and 50 mm over two edges; it fits, so it is
+    # moved in just that far. On a table shorter than the sheet it stays on the spot along the
+    # table's length, and is refused with its size.
+    from pipeline.cell.form import PlyForm, table_fault, table_placement
+    from pipeline.cell.mold import place_mold
+
+    plies = make_plies([rectangle(1600, 2000)])
+    form = PlyForm(plies.plies[0], place_mold(plies, cell.spec.mold))
+    centre = np.asarray(cell.spec.table.center, float)
+    table = cell.spec.table.model_copy(update={"size": [2100.0, 1700.0], "spot": list(centre + [200.0, 100.0])})
+    placement = table_placement(form, table, form.mold_axis_2d())
+    laid = placement.laid_mm(form.ply.contour_2d)[:, :2]
+    assert table_fault(form, table, placement) is None
+    np.testing.assert_allclose(laid.max(axis=0), centre + [1050.0, 850.0], atol=1e-6)   # at the edges, no further
+    np.testing.assert_allclose(laid.min(axis=0), centre + [-950.0, -750.0], atol=1e-6)
+    short = table.model_copy(update={"size": [1900.0, 1700.0]})
+    at_spot = table_placement(form, short, form.mold_axis_2d())
+    centre_laid = np.asarray(at_spot.laid_mm([form.ply.min_rect_2d.center])[0, :2])
+    assert centre_laid[0] == pytest.approx(short.spot[0], abs=1e-6)
+    assert table_fault(form, short, at_spot) == \
+        "its flat pattern, laid with the mold axis along x, takes 2000 × 1600 mm: more than the 1900 × 1700 mm table"
+
+
 def test_pick_tcps_lie_on_the_flat_pattern_as_laid_on_the_table(sample):
     plies, result = sample
     for ply, record in zip(plies.plies, result.plies):
