@@ -17,6 +17,7 @@ from typing import Optional
 import numpy as np
 from lxml import etree
 
+from pipeline.plybook.reader import MAX_COORDINATE
 from pipeline.plybook.xmlsafe import load_xml
 
 
@@ -61,6 +62,8 @@ def _mesh(path: Path, ctx, what: str, to_mm: float):
         raise ctx.fail(f"{what} {path.name} is not a readable Collada mesh ({type(error).__name__}: {error})") from None
     if len(vertices) == 0 or not np.isfinite(vertices).all():
         raise ctx.fail(f"{what} {path.name} has no vertices or non-finite ones")
+    if np.abs(vertices).max() > MAX_COORDINATE:
+        raise ctx.fail(f"{what} {path.name} has a vertex out of range (more than {MAX_COORDINATE:.0e} mm from the origin)")
     if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
         raise ctx.fail(f"{what} {path.name} has a triangle naming a missing vertex")
     return vertices, faces

@@ -21,6 +21,9 @@ from pipeline.plybook.xmlsafe import load_xml
 
 MAX_PLIES = 20_000
 MAX_NODES_PER_PLY = 2_000_000
+MAX_COORDINATE = 1e7
+"""A coordinate (in the file's length unit) larger than this in magnitude is no part's (10 km in mm):
+refused where it is read, before the geometry squares and sums it past the floats' range."""
 
 LENGTH_TO_MM = {"mm": 1.0, "millimeter": 1.0, "millimetre": 1.0, "cm": 10.0, "m": 1000.0, "meter": 1000.0,
                 "metre": 1000.0, "in": 25.4, "inch": 25.4}
@@ -168,6 +171,11 @@ class _Context:
         if bad.any():
             i, k = np.argwhere(bad)[0]
             raise self.fail(f"{what} {child} {i + 1}: {names[k]}={children[i].get(names[k])!r} is not finite")
+        far = np.abs(out) > MAX_COORDINATE
+        if far.any():
+            i, k = np.argwhere(far)[0]
+            raise self.fail(f"{what} {child} {i + 1}: {names[k]}={children[i].get(names[k])!r} is out of range "
+                            f"(more than {MAX_COORDINATE:.0e} in magnitude)")
         return out
 
 

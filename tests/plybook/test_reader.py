@@ -139,6 +139,8 @@ def _mutate(fn):
     (lambda p, r: p.find("Contour_3D")[2].set("Z", "nan"), "not finite"),
     (lambda p, r: p.find("Mesh_2D")[4].set("X", "inf"), "not finite"),
     (lambda p, r: p.find("Mesh_3D")[1].set("Y", "1,5"), "not a number"),
+    (lambda p, r: p.find("Mesh_3D")[1].set("X", "1e308"), "out of range"),   # finite, but no part's
+    (lambda p, r: p.find("Contour_2D")[0].set("Y", "-2e7"), "out of range"),
     (lambda p, r: p.find("PlyAttributes").set("AREA", "-inf"), "not a finite number"),
     (lambda p, r: p.find("PlyAttributes").set("DIRECTION", "NaN"), "not a finite number"),
     (lambda p, r: p.find("Mesh_3D").find("Triangle").set("N2", "999"), "'999', which does not exist"),
@@ -343,6 +345,18 @@ def test_collada_file_with_entities_refused(tmp_path):
     (path.parent / "Collada" / "evil.dae").write_bytes(BILLION_LAUGHS)
     with pytest.raises(BadInput, match="entit"):
         read_plybook(path)
+
+
+def test_collada_mesh_with_a_vertex_out_of_any_part_refused(tmp_path):
+    import trimesh
+
+    ply, path = _collada_ply(tmp_path, "Collada/C_2D.dae", "Collada/C_3D.dae")
+    far = ply.nodes_3d.copy()
+    far[3, 0] = 1e30       # finite (Collada stores float32), but no part's
+    trimesh.Trimesh(far, ply.triangles, process=False).export(path.parent / "Collada" / "C_3D.dae")
+    with pytest.raises(BadInput, match="C_3D.dae has a vertex out of range") as info:
+        read_plybook(path)
+    assert info.value.ply == "C"
 
 
 def test_nonfinite_coordinate_anywhere_in_a_real_sample_is_found(tmp_path):
