@@ -78,6 +78,13 @@ between two bars carried a few mm slack is pulled taut by the difference (measur
 carry of 3.6 m: the TCPs' relative position varied by 3.9 mm at 0.1 m, 0.3 mm at 0.05 m)."""
 STEADY_S = 1.0
 """The dwell at the drop approach pose before the descent, in which the hanging ply stops swinging."""
+TEAM_JOINT_CARRY_TOLERANCE_M = 0.01
+"""Where a team's straight carry leaves a robot's workspace, its carry is a joint move between its
+ends; the two TCPs then follow curves of their own, and their distance strays from the straight
+lines'. A joint carry that draws them further apart than that by more than this is no carry for a
+ply held between them (`ActionMotions._team_spacing_kept`: `ActionMotions.place` raises
+`MotionError`, and the plan takes another layout): on a generated flat part (seed 14009) a team's
+joint carry drew its TCPs 35 mm apart over a second and tore a woven ply away at 4 % strain."""
 
 
 class MotionError(Infeasible):
@@ -669,6 +676,25 @@ class ActionMotions:
                 yield {r: np.vstack([np.repeat(even[r][:1], hold, axis=0), even[r]]) if r == waiting
                        else np.vstack([even[r], np.repeat(even[r][-1:], hold, axis=0)]) for r in robots}
 
+    def _team_spacing_kept(self, robots, paths: dict[str, np.ndarray]) -> None:
+        """Raise `MotionError` where a team's joint move (``paths``: each robot's two ends, moved along
+        the joint line in step) draws its TCPs further apart than straight lines between their ends
+        would, by more than `TEAM_JOINT_CARRY_TOLERANCE_M`; nothing for one robot. Closer is let
+        through: the ply hangs deeper for a while (on issue 12's corpora a joint carry 32 mm closer
+        laid s9070's Ply_P001 within tolerance)."""
+        if len(robots) != 2:
+            return
+        s = np.linspace(0.0, 1.0, BAR_CHECK_SAMPLES)
+        a, b = (np.array([self.kin[r].fk(paths[r][0] + t * (paths[r][-1] - paths[r][0]))[:3, 3] for t in s])
+                for r in robots)
+        straight = (a[0] - b[0])[None] + s[:, None] * ((a[-1] - b[-1]) - (a[0] - b[0]))[None]
+        apart = float((np.linalg.norm(a - b, axis=1) - np.linalg.norm(straight, axis=1)).max())
+        if apart > TEAM_JOINT_CARRY_TOLERANCE_M:
+            raise MotionError(f"its straight carry leaves the workspace, and the joint move between its ends "
+                              f"draws the team's TCPs {1000.0 * apart:.0f} mm further apart than straight lines would "
+                              f"(more than {1000.0 * TEAM_JOINT_CARRY_TOLERANCE_M:.0f} mm: the ply between them "
+                              f"would tear)")
+
     def _bars_apart_m(self, robots, paths: dict[str, np.ndarray]) -> float:
         """The least distance (m) between the robots' gripper bars (each its longest mounted
         gripper's length along its TCP's x, sampled every `BAR_SAMPLE_M`) along their joint ``paths``
@@ -841,6 +867,7 @@ class ActionMotions:
             carry = self._cartesian(legs, q_now)
         except MotionError:  # the straight carry leaves the workspace: a joint move between its ends
             carry = {r: np.stack([q_now[r], self._ik(r, arrive[r], grips[r].drop_joints or q_now[r])]) for r in robots}
+            self._team_spacing_kept(robots, carry)
         carried = self._timed("carry", robots, carry, held=True)
         segments.append(carried)
         steady = JointTrajectory.hold(np.concatenate([carry[r][-1] for r in robots]), STEADY_S)

@@ -294,6 +294,24 @@ def test_a_leg_under_a_mm_does_not_swing_the_team_apart(moves):
     assert np.ptp(apart) < 1e-3
 
 
+def test_a_team_joint_carry_that_swings_its_tcps_apart_is_a_motion_error(moves):
+    # where a team's straight carry leaves the workspace its carry is a joint move between the ends:
+    # one robot turning its first arm joint swings its TCP on an arc away from the other's, further
+    # apart than straight lines by more than TEAM_JOINT_CARRY_TOLERANCE_M; turned the other way the
+    # arc comes closer (the ply hangs deeper, let through), and a rail travel keeps to the lines
+    q1, q2 = moves.home["rob1"], moves.home["rob2"]
+    away, towards, travelled = q1.copy(), q1.copy(), q1.copy()
+    away[1] += 0.8
+    towards[1] -= 0.8
+    travelled[0] += 0.8
+    still = np.stack([q2, q2])
+    with pytest.raises(MotionError, match="draws the team's TCPs [0-9]+ mm further apart than straight lines"):
+        moves._team_spacing_kept(["rob1", "rob2"], {"rob1": np.stack([q1, away]), "rob2": still})
+    for q in (towards, travelled):
+        moves._team_spacing_kept(["rob1", "rob2"], {"rob1": np.stack([q1, q]), "rob2": still})
+    moves._team_spacing_kept(["rob1"], {"rob1": np.stack([q1, away])})   # one robot: nothing to keep
+
+
 def test_at_spacing_moves_two_poses_along_the_line_between_them():
     """Above a curved form a team's approach poses differ in height: the spacing is the distance
     between the TCPs, not its horizontal part (else the ply is stretched on the way down)."""
