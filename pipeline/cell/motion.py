@@ -54,7 +54,8 @@ TEAM_SWING_MARGIN_M, BAR_SAMPLE_M = 0.3, 0.1
 every `BAR_SAMPLE_M` along them, would come closer than the cell's clearance and this margin (the
 arms and the bars' widths) on the straight swing."""
 BAR_CHECK_SAMPLES = 60
-"""Points along a team's swing at which `ActionMotions._bars_apart_m` measures its bars."""
+"""Points along a team's swing at which `ActionMotions._bars_apart_m` measures its bars, and along
+its joint carry at which `ActionMotions._team_spacing_kept` measures its TCPs' distance."""
 TEAM_TRAVEL_SHARES = (0.25, 0.5, 0.75, 1.0)
 """The shares of its rail travel a team's carriages make before the arms swing, tried in turn
 (`ActionMotions._team_swings`): the least that keeps the bars apart (travelling costs time: the
