@@ -686,8 +686,7 @@ class ActionMotions:
         if len(robots) != 2:
             return
         s = np.linspace(0.0, 1.0, BAR_CHECK_SAMPLES)
-        a, b = (np.array([self.kin[r].fk(paths[r][0] + t * (paths[r][-1] - paths[r][0]))[:3, 3] for t in s])
-                for r in robots)
+        a, b = (np.array([self.kin[r].fk(q)[:3, 3] for q in _resample(paths[r], BAR_CHECK_SAMPLES)]) for r in robots)
         straight = (a[0] - b[0])[None] + s[:, None] * ((a[-1] - b[-1]) - (a[0] - b[0]))[None]
         apart = float((np.linalg.norm(a - b, axis=1) - np.linalg.norm(straight, axis=1)).max())
         if apart > TEAM_JOINT_CARRY_TOLERANCE_M:
