@@ -26,13 +26,13 @@ from scipy.optimize import brentq
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench_fabric import NCF, rectangle  # noqa: E402
+from pipeline.cell.grippers import bending_length_mm  # noqa: E402
 from pipeline.geometry.pose import pose  # noqa: E402
 from pipeline.geometry.surface import Surface  # noqa: E402
 from pipeline.physics import fabric as F  # noqa: E402
 from pipeline.physics.colliders import SurfaceCollider  # noqa: E402
-from pipeline.units import GRAVITY_M_S2  # noqa: E402
 
-NCF = F.FabricMaterial(areal_weight_kg_m2=0.3, bending_rigidity_Nm=2.682e-4, thickness_m=3e-4, max_strain=0.03)
 WIDTH_MM, BAR_MM, SPAN_MM, HEIGHT_M, FRAME_S = 300.0, 120.0, 340.0, 0.25, 1.0 / 60.0
 
 
@@ -46,8 +46,7 @@ def lay(flap_mm: float, resolution_mm: float) -> tuple[float, float]:
     """(mean, max) placement error (mm) of the strip with a ``flap_mm`` flap on a ``resolution_mm`` cloth."""
     plane = SurfaceCollider(Surface.plane((0, 0, 0), (0, 0, 1), (1.0, 0, 0)), (-1, 1), (-1, 1))
     length = BAR_MM + SPAN_MM + flap_mm       # the second bar's edge, then the flap
-    nodes = np.array([[0, 0], [length, 0], [length, WIDTH_MM], [0, WIDTH_MM]], float)
-    cloth = F.Cloth(nodes, np.array([[0, 1, 2], [0, 2, 3]]), NCF, resolution_mm=resolution_mm, damping_per_s=0.5)
+    cloth = F.Cloth(*rectangle(length, WIDTH_MM), NCF, resolution_mm=resolution_mm, damping_per_s=0.5)
     cloth.lay_flat(np.eye(3), [0, 0, HEIGHT_M])
     goal = np.column_stack([cloth.uv_mm / 1000.0, np.zeros(cloth.n_particles)])
     centres = [BAR_MM / 2, BAR_MM / 2 + SPAN_MM]
@@ -86,7 +85,7 @@ def main() -> None:
     parser.add_argument("--flaps", type=float, nargs="+", default=[90.0, 117.0, 150.0, 180.0])
     parser.add_argument("--resolutions", type=float, nargs="+", default=[60.0, 45.0])
     args = parser.parse_args()
-    c = 1000.0 * (NCF.bending_rigidity_Nm / (NCF.areal_weight_kg_m2 * GRAVITY_M_S2)) ** (1.0 / 3.0)
+    c = bending_length_mm(NCF)
     print(f"NCF 300 g/m², bending length c = {c:.0f} mm; error mean / max (mm) against the strip laid flat")
     print("flap mm | flap/c | Peirce droop | " + " | ".join(f"{r:g} mm cloth" for r in args.resolutions))
     for flap in args.flaps:
